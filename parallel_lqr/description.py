@@ -1,0 +1,380 @@
+"""Robot descriptions: a URDF kinematic tree plus a YAML file of loop closures.
+
+Two YAML dialects are read by :func:`load_description`:
+
+* the native one (``urdf``, ``actuated``, ``loop_closures``, ``poses``, ...),
+  documented in ``docs/description-format.md``;
+* the one of Gepetto's *example-parallel-robots* (``closed_loop``, ``type``,
+  ``name_mot``), where ``3d`` closures map to ``point`` and ``6d`` to ``frame``.
+
+This module only checks the YAML itself (keys, types, shapes); names of joints
+and frames are checked against the URDF by :mod:`parallel_lqr.robot`.  YAML is
+read with ``yaml.safe_load``: a description file never executes code.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from parallel_lqr.errors import RobotDescriptionError
+
+ClosureType = Literal["point", "frame"]
+
+NATIVE_KEYS = {
+    "name": "robot name (string)",
+    "urdf": "path of the URDF file, relative to the YAML file",
+    "gravity": "gravity vector [gx, gy, gz] in m/s^2",
+    "actuated": "list of actuated URDF joint names",
+    "loop_closures": "list of loop closures",
+    "poses": "mapping of pose name to {joint: value}",
+    "end_effector": "frame where disturbances act and whose path is drawn",
+    "weights": "default LQR weights {k_q, k_v, k_u}",
+}
+GEPETTO_KEYS = {
+    "closed_loop": "list of [frame_a, frame_b] pairs",
+    "type": "list of '3d' or '6d', one per closed loop",
+    "name_mot": "list of actuated joint names",
+}
+CLOSURE_KEYS = ("name", "type", "frame_a", "offset_a", "frame_b", "offset_b")
+WEIGHT_KEYS = ("k_q", "k_v", "k_u")
+POSE_LONG_KEYS = ("joints", "preload")
+
+
+@dataclass(frozen=True)
+class LoopClosureSpec:
+    """One loop closure: two points (or frames) of the tree that must coincide.
+
+    Attributes
+    ----------
+    name:
+        Label of the closure.
+    type:
+        ``"point"`` (3 equations: the points coincide) or ``"frame"``
+        (6 equations: the frames coincide).
+    frame_a, frame_b:
+        Names of the URDF links (or Pinocchio frames) the points are fixed to.
+    offset_a, offset_b:
+        Position of each point in its frame [m].
+    """
+
+    name: str
+    type: ClosureType
+    frame_a: str
+    frame_b: str
+    offset_a: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    offset_b: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class PoseSpec:
+    """A named configuration guess.
+
+    Attributes
+    ----------
+    joints:
+        Joint name to value [rad or m]; joints left out take their URDF zero.
+    preload:
+        Optional antagonistic preload of the holding action at a singular
+        equilibrium [N m], a number or one number per family direction.
+    """
+
+    joints: dict[str, float]
+    preload: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """A validated robot description, before it is checked against its URDF.
+
+    Attributes
+    ----------
+    path:
+        The YAML file it was read from.
+    name:
+        Robot name.
+    urdf:
+        Absolute path of the URDF file.
+    gravity:
+        Gravity vector [m/s^2].
+    actuated:
+        Actuated joint names, in the order of the action vector u.
+    loop_closures:
+        The loop closures.
+    poses:
+        Named configuration guesses, in file order.
+    end_effector:
+        Frame where disturbances act by default, or ``None`` (the first
+        closure's ``frame_a`` is used then).
+    weights:
+        Default LQR weights ``k_q, k_v, k_u``.
+    dialect:
+        ``"native"`` or ``"gepetto"``.
+    """
+
+    path: Path
+    name: str
+    urdf: Path
+    gravity: tuple[float, float, float]
+    actuated: tuple[str, ...]
+    loop_closures: tuple[LoopClosureSpec, ...]
+    poses: dict[str, PoseSpec] = field(default_factory=dict)
+    end_effector: str | None = None
+    weights: dict[str, float] = field(
+        default_factory=lambda: {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
+    )
+    dialect: str = "native"
+
+
+def load_description(path: str | Path) -> RobotDescription:
+    """Read and validate a robot description YAML file.
+
+    Parameters
+    ----------
+    path:
+        The YAML file (native or Gepetto dialect).
+
+    Returns
+    -------
+    RobotDescription
+        The validated description.
+
+    Raises
+    ------
+    RobotDescriptionError
+        When the file is missing, is not valid YAML, or a key is missing,
+        unknown or of the wrong type.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise RobotDescriptionError(path, None, "file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotDescriptionError(path, None, f"cannot read the file ({exc})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise RobotDescriptionError(path, None, f"invalid YAML{where}: {problem}") from None
+    if not isinstance(data, Mapping):
+        raise RobotDescriptionError(
+            path, None, f"expected a mapping of keys at the top level, got {_kind(data)}"
+        )
+    if "closed_loop" in data:
+        return _parse_gepetto(path, data)
+    return _parse_native(path, data)
+
+
+def _parse_native(path: Path, data: Mapping[str, Any]) -> RobotDescription:
+    _check_keys(path, None, data, NATIVE_KEYS)
+    for key in ("urdf", "actuated", "loop_closures"):
+        if key not in data:
+            raise RobotDescriptionError(path, key, f"missing required key ({NATIVE_KEYS[key]})")
+    closures_raw = data["loop_closures"]
+    if not isinstance(closures_raw, list):
+        raise RobotDescriptionError(
+            path, "loop_closures", f"expected a list of loop closures, got {_kind(closures_raw)}"
+        )
+    closures = tuple(
+        _parse_closure(path, f"loop_closures[{i}]", item, i) for i, item in enumerate(closures_raw)
+    )
+    _check_unique(path, "loop_closures", [c.name for c in closures], "closure names")
+    return _common(path, data, closures, actuated_key="actuated", dialect="native")
+
+
+def _parse_gepetto(path: Path, data: Mapping[str, Any]) -> RobotDescription:
+    allowed = {**GEPETTO_KEYS, **{k: v for k, v in NATIVE_KEYS.items() if k != "loop_closures"}}
+    allowed.pop("actuated")
+    _check_keys(path, None, data, allowed)
+    if "name_mot" not in data:
+        raise RobotDescriptionError(path, "name_mot", "missing required key (actuated joints)")
+    pairs = data["closed_loop"]
+    types = data.get("type", ["6d"] * len(pairs) if isinstance(pairs, list) else None)
+    if not isinstance(pairs, list):
+        raise RobotDescriptionError(
+            path, "closed_loop", f"expected a list of [frame_a, frame_b] pairs, got {_kind(pairs)}"
+        )
+    if not isinstance(types, list) or len(types) != len(pairs):
+        raise RobotDescriptionError(
+            path, "type", f"expected a list of {len(pairs)} entries '3d' or '6d', got {types!r}"
+        )
+    closures = []
+    for i, (pair, kind) in enumerate(zip(pairs, types, strict=True)):
+        if not (
+            isinstance(pair, list) and len(pair) == 2 and all(isinstance(p, str) for p in pair)
+        ):
+            raise RobotDescriptionError(
+                path, f"closed_loop[{i}]", f"expected a pair of frame names, got {pair!r}"
+            )
+        mapped = {"3d": "point", "6d": "frame"}.get(str(kind).lower())
+        if mapped is None:
+            raise RobotDescriptionError(path, f"type[{i}]", f"expected '3d' or '6d', got {kind!r}")
+        closures.append(LoopClosureSpec(f"loop{i + 1}", mapped, pair[0], pair[1]))  # type: ignore[arg-type]
+    data = dict(data)
+    data.setdefault("urdf", "robot.urdf")
+    data.setdefault("name", path.parent.name)
+    return _common(path, data, tuple(closures), actuated_key="name_mot", dialect="gepetto")
+
+
+def _common(
+    path: Path,
+    data: Mapping[str, Any],
+    closures: tuple[LoopClosureSpec, ...],
+    *,
+    actuated_key: str,
+    dialect: str,
+) -> RobotDescription:
+    name = data.get("name", path.stem)
+    if not isinstance(name, str) or not name:
+        raise RobotDescriptionError(path, "name", f"expected a non-empty string, got {name!r}")
+    urdf_raw = data.get("urdf")
+    if not isinstance(urdf_raw, str) or not urdf_raw:
+        raise RobotDescriptionError(
+            path, "urdf", f"expected a file path relative to the YAML file, got {urdf_raw!r}"
+        )
+    urdf = (path.parent / urdf_raw).resolve()
+    if not urdf.is_file():
+        raise RobotDescriptionError(path, "urdf", f"URDF file not found: {urdf}")
+    gravity = _vector(path, "gravity", data.get("gravity", [0.0, 0.0, -9.81]), 3)
+    actuated = data[actuated_key]
+    if not (isinstance(actuated, list) and actuated and all(isinstance(a, str) for a in actuated)):
+        raise RobotDescriptionError(
+            path, actuated_key, f"expected a non-empty list of joint names, got {actuated!r}"
+        )
+    _check_unique(path, actuated_key, actuated, "actuated joints")
+    poses = _parse_poses(path, data.get("poses", {}))
+    end_effector = data.get("end_effector")
+    if end_effector is not None and not isinstance(end_effector, str):
+        raise RobotDescriptionError(
+            path, "end_effector", f"expected a frame name, got {end_effector!r}"
+        )
+    weights = {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
+    raw_weights = data.get("weights", {})
+    if not isinstance(raw_weights, Mapping):
+        raise RobotDescriptionError(
+            path, "weights", f"expected a mapping with keys {', '.join(WEIGHT_KEYS)}"
+        )
+    _check_keys(path, "weights", raw_weights, dict.fromkeys(WEIGHT_KEYS, "LQR weight"))
+    for key, value in raw_weights.items():
+        weights[key] = _number(path, f"weights.{key}", value)
+        if weights[key] < 0 or (key == "k_u" and weights[key] == 0):
+            raise RobotDescriptionError(
+                path,
+                f"weights.{key}",
+                f"expected a {'positive' if key == 'k_u' else 'non-negative'} number, "
+                f"got {value!r}",
+            )
+    return RobotDescription(
+        path=path.resolve(),
+        name=name,
+        urdf=urdf,
+        gravity=gravity,  # type: ignore[arg-type]
+        actuated=tuple(actuated),
+        loop_closures=closures,
+        poses=poses,
+        end_effector=end_effector,
+        weights=weights,
+        dialect=dialect,
+    )
+
+
+def _parse_closure(path: Path, key: str, item: Any, index: int) -> LoopClosureSpec:
+    if not isinstance(item, Mapping):
+        raise RobotDescriptionError(
+            path, key, f"expected a mapping with keys {', '.join(CLOSURE_KEYS)}"
+        )
+    _check_keys(path, key, item, dict.fromkeys(CLOSURE_KEYS, ""))
+    for required in ("type", "frame_a", "frame_b"):
+        if required not in item:
+            raise RobotDescriptionError(path, f"{key}.{required}", "missing required key")
+    kind = item["type"]
+    if kind not in ("point", "frame"):
+        raise RobotDescriptionError(
+            path, f"{key}.type", f"expected 'point' or 'frame', got {kind!r}"
+        )
+    for frame_key in ("frame_a", "frame_b"):
+        if not isinstance(item[frame_key], str) or not item[frame_key]:
+            raise RobotDescriptionError(
+                path, f"{key}.{frame_key}", f"expected a frame name, got {item[frame_key]!r}"
+            )
+    name = item.get("name", f"loop{index + 1}")
+    if not isinstance(name, str) or not name:
+        raise RobotDescriptionError(path, f"{key}.name", f"expected a string, got {name!r}")
+    return LoopClosureSpec(
+        name=name,
+        type=kind,
+        frame_a=item["frame_a"],
+        frame_b=item["frame_b"],
+        offset_a=_vector(path, f"{key}.offset_a", item.get("offset_a", [0, 0, 0]), 3),  # type: ignore[arg-type]
+        offset_b=_vector(path, f"{key}.offset_b", item.get("offset_b", [0, 0, 0]), 3),  # type: ignore[arg-type]
+    )
+
+
+def _parse_poses(path: Path, raw: Any) -> dict[str, PoseSpec]:
+    if raw is None:
+        return {}
+    if not isinstance(raw, Mapping):
+        raise RobotDescriptionError(
+            path, "poses", f"expected a mapping of pose names, got {_kind(raw)}"
+        )
+    poses: dict[str, PoseSpec] = {}
+    for name, spec in raw.items():
+        key = f"poses.{name}"
+        preload: tuple[float, ...] | None = None
+        if isinstance(spec, Mapping) and "joints" in spec:
+            _check_keys(path, key, spec, dict.fromkeys(POSE_LONG_KEYS, ""))
+            if "preload" in spec:
+                value = spec["preload"]
+                values = value if isinstance(value, list) else [value]
+                preload = tuple(_number(path, f"{key}.preload", v) for v in values)
+            spec = spec["joints"]
+            key = f"{key}.joints"
+        if not isinstance(spec, Mapping):
+            raise RobotDescriptionError(
+                path, key, f"expected a mapping of joint name to value, got {_kind(spec)}"
+            )
+        joints = {str(j): _number(path, f"{key}.{j}", v) for j, v in spec.items()}
+        poses[str(name)] = PoseSpec(joints=joints, preload=preload)
+    return poses
+
+
+def _check_keys(
+    path: Path, where: str | None, data: Mapping[str, Any], allowed: Mapping[str, str]
+) -> None:
+    for key in data:
+        if key not in allowed:
+            full = f"{where}.{key}" if where else str(key)
+            raise RobotDescriptionError(
+                path, full, f"unknown key; valid keys here are: {', '.join(allowed)}"
+            )
+
+
+def _check_unique(path: Path, key: str, names: list[str], what: str) -> None:
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            raise RobotDescriptionError(path, key, f"duplicate {what}: {name!r}")
+        seen.add(name)
+
+
+def _number(path: Path, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise RobotDescriptionError(path, key, f"expected a number, got {value!r}")
+    return float(value)
+
+
+def _vector(path: Path, key: str, value: Any, size: int) -> tuple[float, ...]:
+    if not isinstance(value, list | tuple) or len(value) != size:
+        raise RobotDescriptionError(path, key, f"expected a list of {size} numbers, got {value!r}")
+    return tuple(_number(path, key, v) for v in value)
+
+
+def _kind(value: Any) -> str:
+    return "nothing (empty file)" if value is None else type(value).__name__

@@ -1,0 +1,107 @@
+"""Exceptions of parallel_lqr.
+
+Every error the package raises on purpose derives from :class:`ParallelLQRError`,
+so a caller can catch the whole family at once; most also derive from
+``ValueError`` because they report a value the caller gave.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+
+class ParallelLQRError(Exception):
+    """Root of every exception raised by parallel_lqr."""
+
+
+class RobotDescriptionError(ParallelLQRError, ValueError):
+    """A robot description (YAML, URDF or SDF) is malformed.
+
+    Parameters
+    ----------
+    path:
+        The file that holds the error.
+    key:
+        The key (dotted path, e.g. ``loop_closures[0].frame_a``) at fault, or
+        ``None`` when the file as a whole is at fault.
+    message:
+        What was wrong and what was expected.
+    """
+
+    def __init__(self, path: str | Path | None, key: str | None, message: str) -> None:
+        self.path = None if path is None else Path(path)
+        self.key = key
+        self.reason = message
+        where = str(self.path) if self.path is not None else "<description>"
+        if key:
+            where += f": key '{key}'"
+        super().__init__(f"{where}: {message}")
+
+
+class AssemblyError(RobotDescriptionError):
+    """A configuration could not be projected onto the loop closures.
+
+    Attributes
+    ----------
+    residual:
+        The constraint residual norm where Newton's method stopped [m or rad].
+    """
+
+    def __init__(
+        self, path: str | Path | None, key: str | None, message: str, residual: float
+    ) -> None:
+        self.residual = residual
+        super().__init__(path, key, message)
+
+
+class DynamicsError(ParallelLQRError, ValueError):
+    """The constrained dynamics cannot be evaluated as asked (bad shapes, names)."""
+
+
+class SingularityError(DynamicsError):
+    """An inverse-dynamics problem has no bounded solution (forward singularity).
+
+    Attributes
+    ----------
+    condition:
+        Condition number of the matrix that had to be inverted.
+    """
+
+    def __init__(self, message: str, condition: float) -> None:
+        self.condition = condition
+        super().__init__(message)
+
+
+class ControllerError(ParallelLQRError, ValueError):
+    """A controller cannot be built from the given weights or reference."""
+
+
+class NotStabilizableError(ControllerError):
+    """The linearisation has unstable or marginal modes the actuators cannot reach.
+
+    Attributes
+    ----------
+    modes:
+        The eigenvalues of the uncontrollable modes.
+    """
+
+    def __init__(self, message: str, modes: Any = None) -> None:
+        self.modes = modes
+        super().__init__(message)
+
+
+class TrajectoryError(ParallelLQRError, ValueError):
+    """A reference trajectory is malformed or cannot be read."""
+
+
+class SimulationDiverged(ParallelLQRError, RuntimeError):
+    """A closed-loop simulation left its bounds; ``result`` keeps the data so far."""
+
+    def __init__(self, message: str, result: Any = None) -> None:
+        self.result = result
+        super().__init__(message)
+
+
+class ViewerError(ParallelLQRError, RuntimeError):
+    """The viewer cannot show the robot (missing mesh, server problem)."""

@@ -1,0 +1,609 @@
+"""The parallel robot: a Pinocchio tree, its loop closures and their kinematics.
+
+Notation (paper Section II): q is the configuration (nq), v its velocity (nv),
+x = (q, v) the state, Phi(q) = 0 the loop closures, Phi_q their Jacobian and
+F(x) = (Phi(q), J(q) v) = 0 the state manifold X (Eqs. 1-4).
+
+Constraint rows.  A point closure gives 3 equations, the world position of
+point a minus that of point b; a frame closure gives 6, the same 3 plus
+log3(R_a^T R_b).  Planar mechanisms closed by 3D points have rows that are
+identically zero, and any mechanism may have redundant rows, so the package
+never assumes independence: at load time the rank of Phi_q is found with an
+SVD (relative tolerance :data:`RANK_TOL`) over random configurations and a
+rank-revealing (pivoted) QR selects that many independent rows.  Every
+quantity below uses the selected rows only.
+
+Velocity rows.  J(q) is the relative velocity Jacobian of the closure points in
+world axes (linear rows, plus angular rows for frame closures).  For point
+closures J = Phi_q, exactly Eq. (10) of the paper.  For frame closures the
+angular rows of J and of Phi_q differ by an invertible 3x3 factor on the
+manifold, which defines the same manifold and tangent space; J is what the
+dynamics (and Pinocchio) use.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg
+
+from parallel_lqr.description import (
+    LoopClosureSpec,
+    RobotDescription,
+    load_description,
+)
+from parallel_lqr.errors import AssemblyError, DynamicsError, RobotDescriptionError
+
+if TYPE_CHECKING:
+    from parallel_lqr.dynamics import ConstrainedDynamics, Equilibrium
+
+RANK_TOL = 1e-8
+"""Relative tolerance on singular values for every numerical rank decision."""
+
+ASSEMBLY_TOL = 1e-10
+"""Residual norm below which a configuration counts as assembled [m, rad]."""
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+LOCAL = pin.ReferenceFrame.LOCAL
+
+
+@dataclass(frozen=True)
+class LoopClosure:
+    """A loop closure resolved against the Pinocchio model.
+
+    Attributes
+    ----------
+    spec:
+        The closure as written in the description.
+    frame_a, frame_b:
+        Ids of the operational frames added at the two closure points.
+    rows:
+        Indices of this closure's equations in the full residual.
+    """
+
+    spec: LoopClosureSpec
+    frame_a: int
+    frame_b: int
+    rows: tuple[int, ...]
+
+    @property
+    def size(self) -> int:
+        return 3 if self.spec.type == "point" else 6
+
+
+def load_robot(path: str | Path) -> ParallelRobot:
+    """Load a parallel robot from its YAML description.
+
+    Parameters
+    ----------
+    path:
+        The YAML file (native or Gepetto dialect); its URDF is found relative
+        to it.
+
+    Returns
+    -------
+    ParallelRobot
+
+    Raises
+    ------
+    RobotDescriptionError
+        When the YAML, the URDF or their combination is malformed.
+    """
+    return ParallelRobot(load_description(path))
+
+
+class ParallelRobot:
+    """A robot with closed kinematic chains, built from a :class:`RobotDescription`.
+
+    Parameters
+    ----------
+    description:
+        The validated description.
+    urdf_xml:
+        URDF text to use instead of reading ``description.urdf`` (used to
+        build plants with altered parameters).
+
+    Attributes
+    ----------
+    model, data:
+        Pinocchio model of the spanning tree, and a data object for it.
+    closures:
+        The resolved loop closures.
+    actuated_names:
+        Actuated joint names; the action u follows this order.
+    S:
+        Actuation matrix (nv x nu): generalized forces = S u.
+    """
+
+    def __init__(self, description: RobotDescription, urdf_xml: str | None = None) -> None:
+        self.description = description
+        self.name = description.name
+        self.model = _build_model(description, urdf_xml)
+        self.model.gravity.linear = np.asarray(description.gravity, dtype=float)
+        self.joint_names: tuple[str, ...] = tuple(
+            self.model.names[j] for j in range(1, self.model.njoints)
+        )
+        self._check_joints()
+        self.actuated_names = description.actuated
+        self.actuated_v = self._actuated_indices()
+        self.passive_v = np.array(
+            [i for i in range(self.model.nv) if i not in set(self.actuated_v.tolist())], dtype=int
+        )
+        self.S = np.zeros((self.model.nv, len(self.actuated_v)))
+        self.S[self.actuated_v, np.arange(len(self.actuated_v))] = 1.0
+        self.closures = self._add_closure_frames()
+        self.data = self.model.createData()
+        self.n_constraints = sum(c.size for c in self.closures)
+        self.rows, self.constraint_rank = self._select_rows()
+        if self.nv - self.constraint_rank <= 0:
+            raise RobotDescriptionError(
+                description.path,
+                "loop_closures",
+                f"the loop closures remove all {self.nv} degrees of freedom of the tree "
+                f"(constraint rank {self.constraint_rank}); at least one must remain",
+            )
+        self.end_effector = self._end_effector_frame()
+        self._poses: dict[str, np.ndarray] = {}
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def nq(self) -> int:
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        return int(self.model.nv)
+
+    @property
+    def nu(self) -> int:
+        return int(self.S.shape[1])
+
+    @property
+    def nx(self) -> int:
+        return self.nq + self.nv
+
+    @property
+    def state_dim(self) -> int:
+        """Generic dimension d_X of the state manifold, 2 (nv - rank Phi_q)."""
+        return 2 * (self.nv - self.constraint_rank)
+
+    @property
+    def passive_names(self) -> tuple[str, ...]:
+        return tuple(self.joint_names[i] for i in self.passive_v)
+
+    # -------------------------------------------------------------- kinematics
+    def _kinematics(self, q: np.ndarray) -> None:
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+
+    def residual(self, q: np.ndarray) -> np.ndarray:
+        """Loop-closure residual Phi(q), independent rows only [m, rad]."""
+        q = self._check_q(q)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self._residual_full()[self.rows]
+
+    def _residual_full(self) -> np.ndarray:
+        out = np.empty(self.n_constraints)
+        for c in self.closures:
+            ma, mb = self.data.oMf[c.frame_a], self.data.oMf[c.frame_b]
+            out[c.rows[0] : c.rows[0] + 3] = ma.translation - mb.translation
+            if c.size == 6:
+                out[c.rows[0] + 3 : c.rows[0] + 6] = pin.log3(ma.rotation.T @ mb.rotation)
+        return out
+
+    def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Exact Jacobian Phi_q of :meth:`residual` (rank x nv)."""
+        q = self._check_q(q)
+        self._kinematics(q)
+        return self._phi_q_full()[self.rows]
+
+    def _phi_q_full(self) -> np.ndarray:
+        out = np.empty((self.n_constraints, self.nv))
+        for c in self.closures:
+            ja = pin.getFrameJacobian(self.model, self.data, c.frame_a, LWA)
+            jb = pin.getFrameJacobian(self.model, self.data, c.frame_b, LWA)
+            r = c.rows[0]
+            out[r : r + 3] = ja[:3] - jb[:3]
+            if c.size == 6:
+                ra, rb = self.data.oMf[c.frame_a].rotation, self.data.oMf[c.frame_b].rotation
+                rel = ra.T @ rb
+                # d log3(R_a^T R_b) = Jlog3 (w_b - R_rel^T w_a), angular rates in local axes
+                out[r + 3 : r + 6] = pin.Jlog3(rel) @ (rb.T @ jb[3:] - rel.T @ ra.T @ ja[3:])
+        return out
+
+    def velocity_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Velocity constraint Jacobian J(q): J v = 0 on the manifold (rank x nv)."""
+        q = self._check_q(q)
+        self._kinematics(q)
+        return self._velocity_jacobian_full()[self.rows]
+
+    def _velocity_jacobian_full(self) -> np.ndarray:
+        out = np.empty((self.n_constraints, self.nv))
+        for c in self.closures:
+            ja = pin.getFrameJacobian(self.model, self.data, c.frame_a, LWA)
+            jb = pin.getFrameJacobian(self.model, self.data, c.frame_b, LWA)
+            out[c.rows[0] : c.rows[0] + c.size] = (ja - jb)[: c.size]
+        return out
+
+    def state_constraint(self, x: np.ndarray) -> np.ndarray:
+        """F(x) = (Phi(q), J(q) v), Eq. (3)."""
+        q, v = self.split(x)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        return np.concatenate(
+            [self._residual_full()[self.rows], self._velocity_jacobian_full()[self.rows] @ v]
+        )
+
+    def state_constraint_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """F_x = [[Phi_q, 0], [d(J v)/dq, J]], Eq. (10), (2 rank x 2 nv)."""
+        q, v = self.split(x)
+        pin.computeForwardKinematicsDerivatives(self.model, self.data, q, v, np.zeros(self.nv))
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        r, n = self.constraint_rank, self.nv
+        fx = np.zeros((2 * r, 2 * n))
+        fx[:r, :n] = self._phi_q_full()[self.rows]
+        fx[r:, :n] = self._velocity_derivative_full()[self.rows]
+        fx[r:, n:] = self._velocity_jacobian_full()[self.rows]
+        return fx
+
+    def _velocity_derivative_full(self) -> np.ndarray:
+        """d(J v)/dq, after computeForwardKinematicsDerivatives and computeJointJacobians.
+
+        Pinocchio's LOCAL_WORLD_ALIGNED *frame* velocity derivative is not the
+        derivative of the world velocity of the frame origin (checked against
+        finite differences), so the linear rows use the point velocity
+        derivatives and the angular rows rotate the LOCAL ones.
+        """
+        out = np.empty((self.n_constraints, self.nv))
+        for c in self.closures:
+            r = c.rows[0]
+            out[r : r + c.size] = self._frame_velocity_dq(c.frame_a, c.size)
+            out[r : r + c.size] -= self._frame_velocity_dq(c.frame_b, c.size)
+        return out
+
+    def _frame_velocity_dq(self, fid: int, size: int) -> np.ndarray:
+        frame = self.model.frames[fid]
+        lin = pin.getPointVelocityDerivatives(
+            self.model, self.data, frame.parentJoint, frame.placement, LWA
+        )[0]
+        if size == 3:
+            return lin
+        dv_local = pin.getFrameVelocityDerivatives(self.model, self.data, fid, LOCAL)[0]
+        w_local = pin.getFrameVelocity(self.model, self.data, fid, LOCAL).angular
+        j_local = pin.getFrameJacobian(self.model, self.data, fid, LOCAL)
+        rot = self.data.oMf[fid].rotation
+        # d(R w)/dq = R (dw/dq - [w]x J_w), angular rates in local axes
+        ang = rot @ (dv_local[3:] - pin.skew(w_local) @ j_local[3:])
+        return np.vstack([lin, ang])
+
+    def singularity_measure(self, q: np.ndarray) -> float:
+        """Smallest singular value of Phi_r, the constraint Jacobian on the passive joints.
+
+        It vanishes at forward singularities, where the passive joints can move
+        with the actuators locked.  ``inf`` for a robot without passive
+        joints or without loops.
+        """
+        phi_r = self.constraint_jacobian(q)[:, self.passive_v]
+        if phi_r.size == 0:
+            return float("inf")
+        return float(np.linalg.svd(phi_r, compute_uv=False).min(initial=np.inf))
+
+    def singularity_sign(self, q: np.ndarray) -> float:
+        """Sign-carrying measure: det Phi_r when square, else the smallest singular value."""
+        phi_r = self.constraint_jacobian(q)[:, self.passive_v]
+        if phi_r.shape[0] == phi_r.shape[1] and phi_r.size:
+            return float(np.linalg.det(phi_r))
+        return self.singularity_measure(q)
+
+    # -------------------------------------------------------------- projection
+    def project_configuration(
+        self, q: np.ndarray, *, tol: float = 1e-12, max_iter: int = 100
+    ) -> np.ndarray:
+        """Nearest assembled configuration to ``q`` (Gauss-Newton, minimum-norm steps).
+
+        Minimum-norm steps (least squares on Phi_q) keep the iteration well
+        defined at forward singularities, where Phi_r drops rank.
+
+        Raises
+        ------
+        AssemblyError
+            When the residual stays above :data:`ASSEMBLY_TOL`.
+        """
+        q = np.array(self._check_q(q), dtype=float)
+        res = self.residual(q)
+        for _ in range(max_iter):
+            norm = float(np.linalg.norm(res))
+            if norm < tol:
+                break
+            step = np.linalg.lstsq(self.constraint_jacobian(q), res, rcond=None)[0]
+            alpha = 1.0
+            while True:
+                trial = q - alpha * step
+                trial_res = self.residual(trial)
+                if np.linalg.norm(trial_res) < norm or alpha < 1e-4:
+                    break
+                alpha *= 0.5
+            q, res = trial, trial_res
+        norm = float(np.linalg.norm(res))
+        if norm > ASSEMBLY_TOL:
+            raise AssemblyError(
+                self.description.path,
+                None,
+                f"the loop closures could not be assembled: the residual stayed at {norm:.3g} "
+                f"(tolerance {ASSEMBLY_TOL:g})",
+                residual=norm,
+            )
+        return q
+
+    def project_state(self, x: np.ndarray) -> np.ndarray:
+        """Project a state onto X: configuration by Gauss-Newton, then v onto null(J)."""
+        q, v = self.split(x)
+        q = self.project_configuration(q)
+        j = self.velocity_jacobian(q)
+        v = v - np.linalg.lstsq(j, j @ v, rcond=None)[0]
+        return np.concatenate([q, v])
+
+    # ------------------------------------------------------------------- poses
+    @property
+    def pose_names(self) -> tuple[str, ...]:
+        return tuple(self.description.poses)
+
+    def default_pose_name(self) -> str | None:
+        """The first pose of the description, or None when it has none."""
+        return self.pose_names[0] if self.pose_names else None
+
+    def configuration(self, values: dict[str, float] | None = None) -> np.ndarray:
+        """Configuration vector from joint values by name; others take their URDF zero."""
+        q = pin.neutral(self.model)
+        for joint, value in (values or {}).items():
+            if joint not in self.joint_names:
+                raise DynamicsError(
+                    f"unknown joint {joint!r}; joints are: {', '.join(self.joint_names)}"
+                )
+            q[self.model.joints[self.model.getJointId(joint)].idx_q] = value
+        return q
+
+    def pose(self, name: str | None = None) -> np.ndarray:
+        """The named pose, projected onto the loop closures (cached).
+
+        ``None`` takes the first pose of the description, or the URDF zero
+        configuration (projected) when there is none.
+        """
+        if name is None:
+            name = self.default_pose_name()
+        if name is None:
+            return self.project_configuration(pin.neutral(self.model))
+        if name not in self.description.poses:
+            raise RobotDescriptionError(
+                self.description.path,
+                "poses",
+                f"no pose named {name!r}; poses are: {', '.join(self.pose_names) or '(none)'}",
+            )
+        if name not in self._poses:
+            values = self.description.poses[name].joints
+            for joint in values:
+                if joint not in self.joint_names:
+                    raise RobotDescriptionError(
+                        self.description.path,
+                        f"poses.{name}.{joint}",
+                        f"unknown joint; joints are: {', '.join(self.joint_names)}",
+                    )
+            try:
+                self._poses[name] = self.project_configuration(self.configuration(values))
+            except AssemblyError as exc:
+                raise AssemblyError(
+                    self.description.path, f"poses.{name}", exc.reason, exc.residual
+                ) from None
+        return self._poses[name].copy()
+
+    def state(self, q: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
+        """Stack a state x = (q, v); v defaults to rest."""
+        return np.concatenate([q, np.zeros(self.nv) if v is None else v])
+
+    def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.nx,):
+            raise DynamicsError(f"expected a state of shape ({self.nx},), got {x.shape}")
+        return x[: self.nq], x[self.nq :]
+
+    # ---------------------------------------------------------------- frames
+    def frame_id(self, name: str) -> int:
+        """Id of a frame of the model, with the valid names in the error."""
+        if not self.model.existFrame(name):
+            names = sorted({f.name for f in self.model.frames if not f.name.startswith("closure:")})
+            raise DynamicsError(f"unknown frame {name!r}; frames are: {', '.join(names)}")
+        return int(self.model.getFrameId(name))
+
+    def frame_placement(self, name: str | int, q: np.ndarray) -> pin.SE3:
+        """World placement of a frame at q."""
+        fid = name if isinstance(name, int) else self.frame_id(name)
+        pin.framesForwardKinematics(self.model, self.data, self._check_q(q))
+        return self.data.oMf[fid].copy()
+
+    def frame_position(self, name: str | int, q: np.ndarray) -> np.ndarray:
+        """World position of a frame's origin at q [m]."""
+        return self.frame_placement(name, q).translation.copy()
+
+    # ---------------------------------------------------------------- dynamics
+    @cached_property
+    def dynamics(self) -> ConstrainedDynamics:
+        """The constrained dynamics of this robot (:mod:`parallel_lqr.dynamics`)."""
+        from parallel_lqr.dynamics import ConstrainedDynamics
+
+        return ConstrainedDynamics(self)
+
+    def equilibrium(self, pose: str | np.ndarray | None = None, **kwargs: Any) -> Equilibrium:
+        """Holding equilibrium at a pose; see :meth:`ConstrainedDynamics.equilibrium`."""
+        q = (
+            self.pose(pose)
+            if pose is None or isinstance(pose, str)
+            else self.project_configuration(pose)
+        )
+        preload = None
+        if isinstance(pose, str) or pose is None:
+            name = pose or self.default_pose_name()
+            if name is not None:
+                preload = self.description.poses[name].preload
+        kwargs.setdefault("preload", preload)
+        return self.dynamics.equilibrium(q, **kwargs)
+
+    # ------------------------------------------------------------- internals
+    def _check_q(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.nq,):
+            raise DynamicsError(f"expected a configuration of shape ({self.nq},), got {q.shape}")
+        return q
+
+    def _check_joints(self) -> None:
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            if joint.nq != 1 or joint.nv != 1:
+                raise RobotDescriptionError(
+                    self.description.urdf,
+                    f"joint {self.model.names[j]}",
+                    f"joint type {joint.shortname()} is not supported; use revolute, "
+                    "prismatic or fixed joints (one degree of freedom each)",
+                )
+
+    def _actuated_indices(self) -> np.ndarray:
+        key = "name_mot" if self.description.dialect == "gepetto" else "actuated"
+        out = []
+        for i, name in enumerate(self.actuated_names):
+            if name not in self.joint_names:
+                fixed = [f.name for f in self.model.frames if f.type == pin.FrameType.FIXED_JOINT]
+                hint = (
+                    " (it is a fixed joint, which has no degree of freedom)"
+                    if name in fixed
+                    else ""
+                )
+                raise RobotDescriptionError(
+                    self.description.path,
+                    f"{key}[{i}]",
+                    f"unknown joint {name!r}{hint}; "
+                    f"movable joints are: {', '.join(self.joint_names)}",
+                )
+            out.append(self.model.joints[self.model.getJointId(name)].idx_v)
+        return np.array(out, dtype=int)
+
+    def _add_closure_frames(self) -> list[LoopClosure]:
+        closures = []
+        row = 0
+        valid = sorted(
+            {
+                f.name
+                for f in self.model.frames
+                if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
+            }
+        )
+        for i, spec in enumerate(self.description.loop_closures):
+            key = (
+                f"closed_loop[{i}]"
+                if self.description.dialect == "gepetto"
+                else f"loop_closures[{i}]"
+            )
+            ids = []
+            for side, frame, offset in (
+                ("a", spec.frame_a, spec.offset_a),
+                ("b", spec.frame_b, spec.offset_b),
+            ):
+                if not self.model.existFrame(frame):
+                    raise RobotDescriptionError(
+                        self.description.path,
+                        f"{key}.frame_{side}" if self.description.dialect == "native" else key,
+                        f"unknown frame {frame!r}; links and frames are: {', '.join(valid)}",
+                    )
+                parent = self.model.frames[self.model.getFrameId(frame)]
+                placement = parent.placement * pin.SE3(np.eye(3), np.asarray(offset))
+                fid = self.model.addFrame(
+                    pin.Frame(
+                        f"closure:{spec.name}:{side}",
+                        parent.parentJoint,
+                        self.model.getFrameId(frame),
+                        placement,
+                        pin.FrameType.OP_FRAME,
+                    )
+                )
+                ids.append(fid)
+            if self.model.frames[ids[0]].parentJoint == self.model.frames[ids[1]].parentJoint:
+                raise RobotDescriptionError(
+                    self.description.path,
+                    key,
+                    f"frames {spec.frame_a!r} and {spec.frame_b!r} are on the same rigid body; "
+                    "a loop closure must join two different bodies",
+                )
+            size = 3 if spec.type == "point" else 6
+            closures.append(LoopClosure(spec, ids[0], ids[1], tuple(range(row, row + size))))
+            row += size
+        return closures
+
+    def _select_rows(self) -> tuple[np.ndarray, int]:
+        """Independent constraint rows: SVD rank over random configurations, pivoted QR."""
+        if not self.closures:
+            return np.zeros(0, dtype=int), 0
+        rng = np.random.default_rng(0)
+        best_rank, best_jac = -1, None
+        for _ in range(6):
+            q = self._random_configuration(rng)
+            self._kinematics(q)
+            jac = self._phi_q_full()
+            sv = np.linalg.svd(jac, compute_uv=False)
+            rank = int(np.sum(sv > RANK_TOL * max(1.0, sv[0])))
+            if rank > best_rank:
+                best_rank, best_jac = rank, jac
+        _, _, piv = scipy.linalg.qr(best_jac.T, pivoting=True, mode="economic")
+        return np.sort(piv[:best_rank]), best_rank
+
+    def _random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        low = np.maximum(self.model.lowerPositionLimit, -np.pi)
+        high = np.minimum(self.model.upperPositionLimit, np.pi)
+        bad = ~(high > low)
+        low[bad], high[bad] = -np.pi, np.pi
+        return rng.uniform(low, high)
+
+    def _end_effector_frame(self) -> int | None:
+        name = self.description.end_effector
+        if name is not None:
+            if not self.model.existFrame(name):
+                valid = sorted(
+                    {f.name for f in self.model.frames if not f.name.startswith("closure:")}
+                )
+                raise RobotDescriptionError(
+                    self.description.path,
+                    "end_effector",
+                    f"unknown frame {name!r}; frames are: {', '.join(valid)}",
+                )
+            return int(self.model.getFrameId(name))
+        return self.closures[0].frame_a if self.closures else int(self.model.nframes - 1)
+
+    def __repr__(self) -> str:
+        return (
+            f"ParallelRobot({self.name!r}, nq={self.nq}, nu={self.nu}, "
+            f"closures={len(self.closures)}, rank={self.constraint_rank}, d_X={self.state_dim})"
+        )
+
+
+def _build_model(description: RobotDescription, urdf_xml: str | None) -> pin.Model:
+    path = description.urdf
+    if urdf_xml is None:
+        try:
+            urdf_xml = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise RobotDescriptionError(path, None, f"cannot read the URDF ({exc})") from None
+    # URDF 'continuous' joints become unbounded revolute joints with two
+    # coordinates (cos, sin) in Pinocchio; this package keeps one angle per joint.
+    urdf_xml = re.sub(r'type\s*=\s*"continuous"', 'type="revolute"', urdf_xml)
+    try:
+        model = pin.buildModelFromXML(urdf_xml)
+    except (RuntimeError, ValueError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise RobotDescriptionError(path, None, f"the URDF does not parse: {first}") from None
+    if model.nv == 0:
+        raise RobotDescriptionError(path, None, "the URDF has no movable joint")
+    return model

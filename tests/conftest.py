@@ -1,0 +1,103 @@
+"""Shared fixtures: the five-bar, and generated spatial mechanisms for other loop types."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from parallel_lqr import ParallelRobot, load_robot
+
+ROOT = Path(__file__).resolve().parents[1]
+FIVE_BAR = ROOT / "robots" / "five_bar" / "five_bar.yaml"
+
+
+@pytest.fixture(scope="session")
+def five_bar() -> ParallelRobot:
+    return load_robot(FIVE_BAR)
+
+
+def _link(name: str, mass: float, com: tuple[float, float, float]) -> str:
+    c = " ".join(map(str, com))
+    return f"""
+  <link name="{name}">
+    <inertial><origin xyz="{c}"/><mass value="{mass}"/>
+      <inertia ixx="0.01" ixy="0.001" ixz="0" iyy="0.02" iyz="0.002" izz="0.015"/></inertial>
+    <visual><origin xyz="{c}"/><geometry><box size="0.05 0.05 0.2"/></geometry></visual>
+  </link>"""
+
+
+def _joint(name: str, parent: str, child: str, xyz, axis, kind="revolute", rpy=(0, 0, 0)) -> str:
+    limit = '<limit lower="-6.3" upper="6.3" effort="50" velocity="10"/>' if kind != "fixed" else ""
+    ax = f'<axis xyz="{" ".join(map(str, axis))}"/>' if kind != "fixed" else ""
+    return f"""
+  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>
+    <origin xyz="{" ".join(map(str, xyz))}" rpy="{" ".join(map(str, rpy))}"/>{ax}{limit}</joint>"""
+
+
+AXES = [(0, 0, 1), (0, 1, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 0, 0), (0, 1, 0)]
+
+
+def make_spatial_robot(tmp: Path, kind: str) -> Path:
+    """A generated spatial mechanism with a loop of the given kind.
+
+    ``anchored_frame``: a 7R chain whose tip is welded (6D) to a fixed base frame;
+    ``moving_frame``: two 4R arms whose tips are welded (6D) to each other;
+    ``anchored_point``: a 4R chain whose tip is pinned (3D) to a base point.
+    """
+    rng = np.random.default_rng({"anchored_frame": 1, "moving_frame": 2, "anchored_point": 3}[kind])
+    body = ['<robot name="gen">', '  <link name="base_link"/>']
+    arms = {"anchored_frame": [7], "moving_frame": [4, 4], "anchored_point": [4]}[kind]
+    names, tips = [], []
+    for a, n in enumerate(arms):
+        parent = "base_link"
+        for i in range(n):
+            child = f"arm{a}_link{i}"
+            xyz = (0.3 * a, 0, 0) if i == 0 else (0.05, 0.02, 0.25)
+            body.append(_link(child, 0.5 + 0.1 * i, (0.0, 0.0, 0.12)))
+            body.append(_joint(f"arm{a}_j{i}", parent, child, xyz, AXES[(i + a) % 7]))
+            names.append(f"arm{a}_j{i}")
+            parent = child
+        tips.append(parent)
+    q0 = rng.uniform(-0.6, 0.6, len(names))
+    tree = "\n".join([*body, "</robot>"])
+    model = pin.buildModelFromXML(tree)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q0)
+    tip_a = data.oMf[model.getFrameId(tips[0])] * pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.25]))
+    other = "base_link" if len(tips) == 1 else tips[1]
+    m_other = data.oMf[model.getFrameId(other)]
+    rel = m_other.inverse() * tip_a
+    rpy = pin.rpy.matrixToRpy(rel.rotation)
+    body.append('  <link name="target"/>')
+    body.append(_joint("target_fixed", other, "target", rel.translation, None, "fixed", rpy))
+    body.append('  <link name="tip"/>')
+    body.append(_joint("tip_fixed", tips[0], "tip", (0.0, 0.0, 0.25), None, "fixed"))
+    (tmp / "gen.urdf").write_text("\n".join([*body, "</robot>"]))
+    dof = len(names) - (3 if kind == "anchored_point" else 6)
+    actuated = names[:dof]
+    desc = {
+        "name": kind,
+        "urdf": "gen.urdf",
+        "actuated": actuated,
+        "loop_closures": [
+            {
+                "name": "weld",
+                "type": "point" if kind == "anchored_point" else "frame",
+                "frame_a": "tip",
+                "frame_b": "target",
+            }
+        ],
+        "poses": {"start": {n: float(v) for n, v in zip(names, q0, strict=True)}},
+    }
+    path = tmp / "gen.yaml"
+    path.write_text(yaml.safe_dump(desc))
+    return path
+
+
+@pytest.fixture(scope="session", params=["anchored_frame", "moving_frame", "anchored_point"])
+def spatial_robot(request, tmp_path_factory) -> ParallelRobot:
+    return load_robot(make_spatial_robot(tmp_path_factory.mktemp(request.param), request.param))

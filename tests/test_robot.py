@@ -1,0 +1,127 @@
+"""Kinematics of the loaded robots, checked against finite differences."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from parallel_lqr import load_robot
+from parallel_lqr.tangent import null_space
+
+from .conftest import FIVE_BAR
+
+
+def random_state(robot, rng, spread=0.05):
+    q = robot.project_configuration(robot.pose() + spread * rng.standard_normal(robot.nq))
+    v = null_space(robot.velocity_jacobian(q)) @ rng.standard_normal(
+        robot.nv - robot.constraint_rank
+    )
+    return np.concatenate([q, v])
+
+
+def central(f, x, h=1e-6):
+    return np.column_stack([(f(x + h * e) - f(x - h * e)) / (2 * h) for e in np.eye(x.size)])
+
+
+def test_five_bar_sizes_and_rank(five_bar):
+    assert (five_bar.nq, five_bar.nv, five_bar.nu) == (4, 4, 2)
+    assert five_bar.n_constraints == 3
+    assert five_bar.constraint_rank == 2  # the out-of-plane row of the point closure is zero
+    assert five_bar.state_dim == 4
+
+
+def test_home_pose_puts_the_load_at_0_1p5_with_elbows_out(five_bar):
+    q = five_bar.pose("home")
+    assert np.linalg.norm(five_bar.residual(q)) < 1e-10
+    np.testing.assert_allclose(five_bar.frame_position("end_effector", q), [0, 1.5, 0], atol=1e-9)
+    left_elbow = five_bar.frame_position("left_distal", q)
+    right_elbow = five_bar.frame_position("right_distal", q)
+    assert left_elbow[0] < -0.3236 and right_elbow[0] > 0.3236
+    assert five_bar.singularity_measure(q) > 0.1
+
+
+def test_upright_pose_is_a_forward_singularity(five_bar):
+    q = five_bar.pose("upright")
+    assert np.linalg.norm(five_bar.residual(q)) < 1e-10
+    assert five_bar.singularity_measure(q) < 1e-6
+    left_elbow = five_bar.frame_position("left_distal", q)
+    right_elbow = five_bar.frame_position("right_distal", q)
+    np.testing.assert_allclose(left_elbow, right_elbow, atol=1e-9)  # distal links coincide
+
+
+def test_gepetto_description_gives_the_same_model_and_constraints(five_bar):
+    other = load_robot(FIVE_BAR.parent / "gepetto" / "robot.yaml")
+    assert other.name == five_bar.name
+    assert other.joint_names == five_bar.joint_names
+    assert other.constraint_rank == five_bar.constraint_rank
+    for pose in ("home", "upright"):
+        np.testing.assert_allclose(other.pose(pose), five_bar.pose(pose), atol=1e-12)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q = rng.uniform(-3, 3, 4)
+        np.testing.assert_allclose(other.residual(q), five_bar.residual(q), atol=1e-12)
+        np.testing.assert_allclose(
+            other.constraint_jacobian(q), five_bar.constraint_jacobian(q), atol=1e-12
+        )
+    np.testing.assert_allclose(other.model.gravity.linear, five_bar.model.gravity.linear)
+    np.testing.assert_array_equal(other.S, five_bar.S)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_constraint_jacobian_matches_finite_differences(five_bar, spatial_robot, seed):
+    rng = np.random.default_rng(seed)
+    for robot in (five_bar, spatial_robot):
+        q = rng.uniform(-2, 2, robot.nq)  # anywhere, not only on the manifold
+        np.testing.assert_allclose(
+            robot.constraint_jacobian(q), central(robot.residual, q), rtol=1e-6, atol=1e-6
+        )
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_state_constraint_jacobian_matches_finite_differences(five_bar, spatial_robot, seed):
+    rng = np.random.default_rng(seed)
+    for robot in (five_bar, spatial_robot):
+        x = np.concatenate([rng.uniform(-2, 2, robot.nq), rng.standard_normal(robot.nv)])
+        np.testing.assert_allclose(
+            robot.state_constraint_jacobian(x),
+            central(robot.state_constraint, x),
+            rtol=1e-6,
+            atol=1e-6,
+        )
+
+
+def test_velocity_jacobian_equals_phi_q_for_point_closures(five_bar):
+    q = np.random.default_rng(1).uniform(-2, 2, 4)
+    np.testing.assert_allclose(five_bar.velocity_jacobian(q), five_bar.constraint_jacobian(q))
+
+
+def test_velocity_jacobian_spans_the_rows_of_phi_q_on_the_manifold(spatial_robot):
+    q = spatial_robot.pose()
+    a, b = spatial_robot.constraint_jacobian(q), spatial_robot.velocity_jacobian(q)
+    assert np.linalg.matrix_rank(np.vstack([a, b]), tol=1e-8) == spatial_robot.constraint_rank
+
+
+def test_projection_lands_on_the_manifold(five_bar, spatial_robot):
+    rng = np.random.default_rng(2)
+    for robot in (five_bar, spatial_robot):
+        x = np.concatenate(
+            [robot.pose() + 0.1 * rng.standard_normal(robot.nq), rng.standard_normal(robot.nv)]
+        )
+        y = robot.project_state(x)
+        assert np.linalg.norm(robot.state_constraint(y)) < 1e-10
+
+
+def test_projection_converges_at_the_singularity(five_bar):
+    q = five_bar.pose("upright") + np.array([1e-3, -2e-3, 1e-3, 0.0])
+    p = five_bar.project_configuration(q)
+    assert np.linalg.norm(five_bar.residual(p)) < 1e-10
+    assert np.linalg.norm(p - q) < 1e-2
+
+
+def test_tangent_space_has_dimension_d_x(five_bar, spatial_robot):
+    from parallel_lqr.tangent import tangent_basis
+
+    for robot in (five_bar, spatial_robot):
+        x = random_state(robot, np.random.default_rng(3))
+        u_basis = tangent_basis(robot.state_constraint_jacobian(x))
+        assert u_basis.shape == (robot.nx, robot.state_dim)
