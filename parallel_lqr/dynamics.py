@@ -1,0 +1,500 @@
+"""Constrained dynamics x_dot = g(x, u) of a parallel robot and its exact derivatives.
+
+The equations of motion with multipliers (paper Eqs. 5-6) are solved as the
+KKT system::
+
+    M a - J^T lam = S u + tau_ext - h        (h: Coriolis + gravity)
+    J a           = -gamma                   (gamma = J_dot v, + Baumgarte terms)
+
+where J is the velocity Jacobian of the independent closure rows
+(:meth:`ParallelRobot.velocity_jacobian`) and lam are the constraint forces,
+world-axis wrenches at the closure points (+lam on point a, -lam on point b).
+
+Derivatives.  Pinocchio 4.1's ``computeConstraintDynamicsDerivatives`` is wrong
+in d(a)/dq for loops between two moving bodies (see docs/theory.md), so this
+module differentiates the KKT system itself, from Pinocchio primitives::
+
+    [M, -J^T; J, 0] [da/dp; dlam/dp] = -[d r1/dp; d r2/dp]
+
+with r1 = RNEA(q, v, a) - J^T lam - tau_ext - S u (a, lam held): Pinocchio's
+RNEA derivatives with the constraint and external wrenches as external forces,
+plus the term that turns Pinocchio's body-fixed forces into world-fixed ones;
+and r2 = relative classical acceleration of the closure points (a held):
+Pinocchio's point acceleration derivatives.  Tests compare everything with
+finite differences along the tangent space of the state manifold.
+
+Drift.  g itself has no stabilisation (``baumgarte=(0, 0)``), so that it is the
+exact vector field the LQR linearises.  Simulations project the state back onto
+the manifold after each step (:mod:`parallel_lqr.simulation`); Baumgarte gains
+``(alpha, beta)`` add ``2 alpha J v + beta^2 Phi`` to the constraint rows for
+users who integrate g themselves.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg
+
+from parallel_lqr.errors import DynamicsError
+from parallel_lqr.robot import LOCAL, LWA, RANK_TOL
+
+if TYPE_CHECKING:
+    from parallel_lqr.robot import ParallelRobot
+
+External = Mapping[str | int, np.ndarray] | None
+"""External wrenches: frame name or id -> world-axis force (3) or wrench (6) at
+the frame origin [N, N m]."""
+
+
+@dataclass(frozen=True)
+class ForwardDynamics:
+    """One evaluation of the constrained forward dynamics.
+
+    Attributes
+    ----------
+    xdot:
+        State derivative g(x, u) = (v, a).
+    a:
+        Joint accelerations [rad/s^2, m/s^2].
+    lam:
+        Constraint forces on the independent rows [N, N m].
+    """
+
+    xdot: np.ndarray
+    a: np.ndarray
+    lam: np.ndarray
+
+
+@dataclass(frozen=True)
+class Linearization:
+    """g and its Jacobians at (x, u).
+
+    Attributes
+    ----------
+    xdot:
+        g(x, u).
+    g_x:
+        dg/dx (2 nv x 2 nv).
+    g_u:
+        dg/du (2 nv x nu).
+    """
+
+    xdot: np.ndarray
+    g_x: np.ndarray
+    g_u: np.ndarray
+
+
+@dataclass(frozen=True)
+class InverseDynamics:
+    """Actuator forces for a desired acceleration of the actuated joints.
+
+    Attributes
+    ----------
+    u:
+        Actuator forces [N m or N].
+    a:
+        Full joint acceleration consistent with the loop closures.
+    lam:
+        Constraint forces.
+    residual:
+        Norm of the equations of motion not satisfied by the least-squares solution.
+    condition:
+        Condition number of [J; E_actuated], the matrix whose inversion blows
+        up at forward singularities.
+    """
+
+    u: np.ndarray
+    a: np.ndarray
+    lam: np.ndarray
+    residual: float
+    condition: float
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """A holding equilibrium: a state at rest and an action that keeps it there.
+
+    At a forward singularity the holding actions form an affine family
+    ``u = u_min + family @ s``; ``preload`` is the chosen ``s``.
+
+    Attributes
+    ----------
+    x:
+        The state (q, 0).
+    u:
+        The chosen holding action.
+    u_min:
+        The minimum-norm holding action.
+    family:
+        Orthonormal basis (nu x k) of the directions along which the holding
+        action can change; k = 0 when it is unique.
+    preload:
+        Coordinates of ``u - u_min`` along ``family`` [N m].
+    residual:
+        Norm of g(x, u) [rad/s^2].
+    """
+
+    x: np.ndarray
+    u: np.ndarray
+    u_min: np.ndarray
+    family: np.ndarray
+    preload: np.ndarray
+    residual: float
+
+    @property
+    def unique(self) -> bool:
+        return self.family.shape[1] == 0
+
+    @property
+    def family_dim(self) -> int:
+        return int(self.family.shape[1])
+
+
+class ConstrainedDynamics:
+    """Forward dynamics, exact derivatives, inverse dynamics and statics of a robot.
+
+    Parameters
+    ----------
+    robot:
+        The robot.
+    baumgarte:
+        Gains (alpha [1/s], beta [1/s]) of Baumgarte stabilisation; (0, 0),
+        the default, gives the exact vector field.
+    """
+
+    def __init__(self, robot: ParallelRobot, baumgarte: tuple[float, float] = (0.0, 0.0)) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.data_d = robot.model.createData()
+        self.baumgarte = baumgarte
+        self._zero_forces = [pin.Force.Zero() for _ in range(self.model.njoints)]
+
+    # --------------------------------------------------------------- forward
+    def g(self, x: np.ndarray, u: np.ndarray, external: External = None) -> np.ndarray:
+        """State derivative g(x, u), Eq. (6)."""
+        return self.forward(x, u, external).xdot
+
+    def forward(self, x: np.ndarray, u: np.ndarray, external: External = None) -> ForwardDynamics:
+        """Solve the KKT system at (x, u); also returns the constraint forces."""
+        q, v = self.robot.split(x)
+        u = self._check_u(u)
+        m, j, gamma, h = self._terms(q, v)
+        tau = self.robot.S @ u - h + self._tau_external(external)
+        a, lam = self._solve_kkt(m, j, tau, -gamma)
+        return ForwardDynamics(np.concatenate([v, a]), a, lam)
+
+    def _terms(
+        self, q: np.ndarray, v: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        model, data, robot = self.model, self.data, self.robot
+        pin.computeJointJacobians(model, data, q)
+        pin.forwardKinematics(model, data, q, v, np.zeros(self.model.nv))
+        pin.updateFramePlacements(model, data)
+        m = pin.crba(model, data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        h = pin.nonLinearEffects(model, data, q, v)
+        nc = robot.n_constraints
+        jac = np.empty((nc, model.nv))
+        gamma = np.empty(nc)
+        for c in robot.closures:
+            r, size = c.rows[0], c.size
+            ja = pin.getFrameJacobian(model, data, c.frame_a, LWA)
+            jb = pin.getFrameJacobian(model, data, c.frame_b, LWA)
+            jac[r : r + size] = (ja - jb)[:size]
+            gamma[r : r + size] = (
+                self._frame_acceleration(data, c.frame_a)
+                - self._frame_acceleration(data, c.frame_b)
+            )[:size]
+        rows = robot.rows
+        jac, gamma = jac[rows], gamma[rows]
+        alpha, beta = self.baumgarte
+        if alpha or beta:
+            gamma = gamma + 2.0 * alpha * (jac @ v) + beta**2 * self._position_error(data)
+        return m, jac, gamma, h
+
+    def _frame_acceleration(self, data: pin.Data, fid: int) -> np.ndarray:
+        """World classical acceleration of the frame origin and world angular acceleration."""
+        lin = pin.getFrameClassicalAcceleration(self.model, data, fid, LWA).linear
+        ang = pin.getFrameAcceleration(self.model, data, fid, LWA).angular
+        return np.concatenate([lin, ang])
+
+    def _position_error(self, data: pin.Data) -> np.ndarray:
+        """Closure errors whose time derivative is J v (to first order)."""
+        out = np.empty(self.robot.n_constraints)
+        for c in self.robot.closures:
+            ma, mb = data.oMf[c.frame_a], data.oMf[c.frame_b]
+            out[c.rows[0] : c.rows[0] + 3] = ma.translation - mb.translation
+            if c.size == 6:
+                out[c.rows[0] + 3 : c.rows[0] + 6] = -ma.rotation @ pin.log3(
+                    ma.rotation.T @ mb.rotation
+                )
+        return out[self.robot.rows]
+
+    def _solve_kkt(
+        self, m: np.ndarray, j: np.ndarray, tau: np.ndarray, rhs_c: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        n, r = m.shape[0], j.shape[0]
+        kkt = np.zeros((n + r, n + r))
+        kkt[:n, :n] = m
+        kkt[:n, n:] = -j.T
+        kkt[n:, :n] = j
+        rhs = np.concatenate([tau, rhs_c])
+        try:
+            sol = np.linalg.solve(kkt, rhs)
+        except np.linalg.LinAlgError:
+            sol = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
+        return sol[:n], sol[n:]
+
+    def _tau_external(self, external: External) -> np.ndarray:
+        tau = np.zeros(self.model.nv)
+        for fid, wrench in self._wrenches(external):
+            jf = pin.getFrameJacobian(self.model, self.data, fid, LWA)
+            tau += jf.T @ wrench
+        return tau
+
+    def _wrenches(self, external: External) -> list[tuple[int, np.ndarray]]:
+        out = []
+        for frame, value in (external or {}).items():
+            fid = frame if isinstance(frame, int | np.integer) else self.robot.frame_id(frame)
+            w = np.asarray(value, dtype=float).ravel()
+            if w.shape == (3,):
+                w = np.concatenate([w, np.zeros(3)])
+            if w.shape != (6,):
+                raise DynamicsError(
+                    f"external force at {frame!r}: expected 3 (force) or 6 (wrench) numbers, "
+                    f"got shape {np.shape(value)}"
+                )
+            out.append((int(fid), w))
+        return out
+
+    # ----------------------------------------------------------- derivatives
+    def derivatives(self, x: np.ndarray, u: np.ndarray, external: External = None) -> Linearization:
+        """Exact g, g_x and g_u at (x, u) (see the module docstring)."""
+        q, v = self.robot.split(x)
+        u = self._check_u(u)
+        model, robot, n = self.model, self.robot, self.model.nv
+        m, j, gamma, h = self._terms(q, v)
+        wrenches = self._wrenches(external)
+        tau_ext = np.zeros(n)
+        for fid, w in wrenches:
+            tau_ext += pin.getFrameJacobian(model, self.data, fid, LWA).T @ w
+        a, lam = self._solve_kkt(m, j, robot.S @ u - h + tau_ext, -gamma)
+
+        # world-fixed wrenches acting on the tree: constraint forces and external ones
+        full = np.zeros(robot.n_constraints)
+        full[robot.rows] = lam
+        for c in robot.closures:
+            w = np.zeros(6)
+            w[: c.size] = full[c.rows[0] : c.rows[0] + c.size]
+            wrenches.append((c.frame_a, w))
+            wrenches.append((c.frame_b, -w))
+
+        data = self.data_d
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        correction = np.zeros((n, n))
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        for fid, w in wrenches:
+            frame = model.frames[fid]
+            rot = data.oMf[fid].rotation
+            f_local = pin.Force(rot.T @ w[:3], rot.T @ w[3:])
+            fext[frame.parentJoint] += frame.placement.act(f_local)
+            jl = pin.getFrameJacobian(model, data, fid, LOCAL)
+            # d(R^T w)/dq = [R^T w]x J_w: the wrench is fixed in the world, not in the body
+            xi = np.vstack([pin.skew(f_local.linear), pin.skew(f_local.angular)])
+            correction += jl.T @ xi @ jl[3:]
+        dtau_dq, dtau_dv, _ = pin.computeRNEADerivatives(model, data, q, v, a, fext)
+        dr1_dq = dtau_dq - correction
+        dr1_dv = dtau_dv
+
+        pin.computeForwardKinematicsDerivatives(model, data, q, v, a)
+        dr2_dq = np.zeros((robot.n_constraints, n))
+        dr2_dv = np.zeros((robot.n_constraints, n))
+        for c in robot.closures:
+            r, size = c.rows[0], c.size
+            for fid, sign in ((c.frame_a, 1.0), (c.frame_b, -1.0)):
+                dq_, dv_ = self._acceleration_derivatives(data, fid, size)
+                dr2_dq[r : r + size] += sign * dq_
+                dr2_dv[r : r + size] += sign * dv_
+        dr2_dq, dr2_dv = dr2_dq[robot.rows], dr2_dv[robot.rows]
+        alpha, beta = self.baumgarte
+        if alpha or beta:
+            jv_dq = robot.state_constraint_jacobian(np.concatenate([q, v]))[
+                robot.constraint_rank :, :n
+            ]
+            dr2_dq = dr2_dq + 2 * alpha * jv_dq + beta**2 * j
+            dr2_dv = dr2_dv + 2 * alpha * j
+
+        r = j.shape[0]
+        kkt = np.zeros((n + r, n + r))
+        kkt[:n, :n] = m
+        kkt[:n, n:] = -j.T
+        kkt[n:, :n] = j
+        rhs = np.zeros((n + r, 2 * n + robot.nu))
+        rhs[:n, :n] = -dr1_dq
+        rhs[:n, n : 2 * n] = -dr1_dv
+        rhs[n:, :n] = -dr2_dq
+        rhs[n:, n : 2 * n] = -dr2_dv
+        rhs[:n, 2 * n :] = robot.S
+        try:
+            sol = scipy.linalg.solve(kkt, rhs)
+        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+            sol = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
+        g_x = np.zeros((2 * n, 2 * n))
+        g_x[:n, n:] = np.eye(n)
+        g_x[n:, :] = sol[:n, : 2 * n]
+        g_u = np.zeros((2 * n, robot.nu))
+        g_u[n:] = sol[:n, 2 * n :]
+        return Linearization(np.concatenate([v, a]), g_x, g_u)
+
+    def _acceleration_derivatives(
+        self, data: pin.Data, fid: int, size: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """d/dq and d/dv (a held) of the closure-point acceleration used in gamma."""
+        model = self.model
+        frame = model.frames[fid]
+        _, lin_dq, lin_dv, _ = pin.getPointClassicAccelerationDerivatives(
+            model, data, frame.parentJoint, frame.placement, LWA
+        )
+        if size == 3:
+            return lin_dq, lin_dv
+        _, a_dq, a_dv, _ = pin.getFrameAccelerationDerivatives(model, data, fid, LOCAL)
+        alpha_local = pin.getFrameAcceleration(model, data, fid, LOCAL).angular
+        jl = pin.getFrameJacobian(model, data, fid, LOCAL)
+        rot = data.oMf[fid].rotation
+        # world angular acceleration = R alpha_local; d(R w)/dq = R (dw/dq - [w]x J_w)
+        ang_dq = rot @ (a_dq[3:] - pin.skew(alpha_local) @ jl[3:])
+        ang_dv = rot @ a_dv[3:]
+        return np.vstack([lin_dq, ang_dq]), np.vstack([lin_dv, ang_dv])
+
+    def finite_difference_derivatives(
+        self,
+        x: np.ndarray,
+        u: np.ndarray,
+        external: External = None,
+        *,
+        eps: float = 1e-6,
+    ) -> Linearization:
+        """g_x and g_u by central finite differences (the baseline of the benchmarks)."""
+        x = np.asarray(x, dtype=float)
+        u = self._check_u(u)
+        g_x = np.empty((x.size, x.size))
+        for i in range(x.size):
+            dx = np.zeros(x.size)
+            dx[i] = eps
+            g_x[:, i] = (self.g(x + dx, u, external) - self.g(x - dx, u, external)) / (2 * eps)
+        g_u = np.empty((x.size, u.size))
+        for i in range(u.size):
+            du = np.zeros(u.size)
+            du[i] = eps
+            g_u[:, i] = (self.g(x, u + du, external) - self.g(x, u - du, external)) / (2 * eps)
+        return Linearization(self.g(x, u, external), g_x, g_u)
+
+    # ------------------------------------------------------- inverse dynamics
+    def inverse_dynamics(
+        self,
+        x: np.ndarray,
+        a_actuated: np.ndarray,
+        external: External = None,
+    ) -> InverseDynamics:
+        """Actuator forces giving the actuated joints the acceleration ``a_actuated``.
+
+        Solves [J; E_a] a = [-gamma; a_actuated] for the full acceleration,
+        then [S, J^T] (u, lam) = M a + h - tau_ext, both in least squares.
+        At a forward singularity [J; E_a] is singular: the condition number
+        and the forces grow without bound, and both are reported, not hidden.
+        """
+        q, v = self.robot.split(x)
+        robot = self.robot
+        a_actuated = np.asarray(a_actuated, dtype=float).ravel()
+        if a_actuated.shape != (robot.nu,):
+            raise DynamicsError(
+                f"expected {robot.nu} actuated accelerations, got shape {a_actuated.shape}"
+            )
+        m, j, gamma, h = self._terms(q, v)
+        tau_ext = self._tau_external(external)
+        select = robot.S.T
+        kin = np.vstack([j, select])
+        a = np.linalg.lstsq(kin, np.concatenate([-gamma, a_actuated]), rcond=None)[0]
+        forces = np.hstack([robot.S, j.T])
+        rhs = m @ a + h - tau_ext
+        sol = np.linalg.lstsq(forces, rhs, rcond=None)[0]
+        residual = float(np.linalg.norm(forces @ sol - rhs))
+        return InverseDynamics(
+            u=sol[: robot.nu],
+            a=a,
+            lam=sol[robot.nu :],
+            residual=residual,
+            condition=float(np.linalg.cond(kin)),
+        )
+
+    # ----------------------------------------------------------------- statics
+    def equilibrium(
+        self,
+        q: np.ndarray,
+        preload: np.ndarray | float | tuple[float, ...] | None = None,
+    ) -> Equilibrium:
+        """Holding actions at rest at q: S u + J^T lam = h(q, 0) (gravity).
+
+        Parameters
+        ----------
+        q:
+            An assembled configuration.
+        preload:
+            Coordinates along the family directions [N m]; ``None`` takes the
+            minimum-norm action (see :func:`parallel_lqr.lqr.holding_equilibrium`
+            for the robust default at singular poses).
+        """
+        robot = self.robot
+        q = robot._check_q(q)
+        v = np.zeros(robot.nv)
+        _, j, _, h = self._terms(q, v)
+        forces = np.hstack([robot.S, j.T])
+        sol, *_ = np.linalg.lstsq(forces, h, rcond=None)
+        _, sv, vt = np.linalg.svd(forces)
+        tol = RANK_TOL * max(1.0, sv[0] if sv.size else 1.0)
+        rank = int(np.sum(sv > tol))
+        null = vt[rank:].T  # (nu + r) x k
+        dirs = null[: robot.nu]
+        if dirs.size:
+            uu, su, _ = np.linalg.svd(dirs, full_matrices=False)
+            family = uu[:, su > 1e-6]
+        else:
+            family = np.zeros((robot.nu, 0))
+        u_part = sol[: robot.nu]
+        u_min = u_part - family @ (family.T @ u_part)
+        # orient each direction so that a positive preload raises the first actuator
+        for k in range(family.shape[1]):
+            idx = int(np.argmax(np.abs(family[:, k])))
+            if family[idx, k] < 0:
+                family[:, k] *= -1
+        s = np.zeros(family.shape[1])
+        if preload is not None and family.shape[1]:
+            s = np.broadcast_to(np.asarray(preload, dtype=float), (family.shape[1],)).copy()
+        u = u_min + family @ s
+        x = np.concatenate([q, v])
+        residual = float(np.linalg.norm(self.g(x, u)))
+        return Equilibrium(x=x, u=u, u_min=u_min, family=family, preload=s, residual=residual)
+
+    # ----------------------------------------------------------------- energy
+    def energy(self, x: np.ndarray) -> float:
+        """Total mechanical energy, kinetic + gravitational potential [J]."""
+        q, v = self.robot.split(x)
+        m = pin.crba(self.model, self.data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        return float(0.5 * v @ m @ v + pin.computePotentialEnergy(self.model, self.data, q))
+
+    def _check_u(self, u: np.ndarray) -> np.ndarray:
+        u = np.asarray(u, dtype=float).ravel()
+        if u.shape != (self.robot.nu,):
+            raise DynamicsError(
+                f"expected an action of {self.robot.nu} values "
+                f"({', '.join(self.robot.actuated_names)}), got shape {u.shape}"
+            )
+        return u
