@@ -1,0 +1,572 @@
+"""Tangent-space LQR: fixed-point (paper Section IV) and trajectory (Section V) stabilization.
+
+With U an orthonormal basis of the tangent space of the state manifold
+(F_x U = 0), the local coordinates y = U^T (x - x0) (Eq. 16) are minimal, and
+the linearisation in them (Eqs. 20, 29)::
+
+    A~ = U_dot^T U + U^T g_x U,     B~ = U^T g_u,     Q~ = U^T Q U
+
+is a proper LQR problem.  The law is u = u0 - K~ U^T (x - x0) (Eqs. 25, 35);
+both controllers store G = K~ U^T, so one evaluation costs one matrix-vector
+product (and a linear blend of two knots along a trajectory).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.linalg
+from scipy.integrate import solve_ivp
+
+from parallel_lqr.errors import ControllerError, NotStabilizableError
+from parallel_lqr.tangent import tangent_basis
+
+if TYPE_CHECKING:
+    from parallel_lqr.robot import ParallelRobot
+    from parallel_lqr.trajectory import Trajectory
+
+Weight = float | Mapping[str, float]
+
+PBH_TOL = 1e-7
+"""Relative tolerance of the PBH rank test: a mode is uncontrollable when the
+smallest singular value of [A - lambda I, B] is below PBH_TOL * ||[A, B]||."""
+
+MARGINAL_TOL = 1e-9
+"""Modes with real part above -MARGINAL_TOL count as unstable or marginal."""
+
+
+# --------------------------------------------------------------------- weights
+def weights(
+    robot: ParallelRobot,
+    k_q: Weight | None = None,
+    k_v: Weight | None = None,
+    k_u: Weight | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Diagonal Q (2 nv x 2 nv) and R (nu x nu), Eqs. (36)-(37).
+
+    Each weight is a number for every joint, or a mapping joint name -> weight
+    (joints left out weigh 0 in Q, 1 in R).  Defaults come from the robot's
+    description (``weights`` key), else k_q = 300, k_v = 10, k_u = 2.
+    """
+    defaults = robot.description.weights
+    k_q = defaults["k_q"] if k_q is None else k_q
+    k_v = defaults["k_v"] if k_v is None else k_v
+    k_u = defaults["k_u"] if k_u is None else k_u
+    q_diag = np.concatenate(
+        [
+            _per_name(k_q, robot.joint_names, 0.0, "k_q"),
+            _per_name(k_v, robot.joint_names, 0.0, "k_v"),
+        ]
+    )
+    r_diag = _per_name(k_u, robot.actuated_names, 1.0, "k_u")
+    return np.diag(q_diag), np.diag(r_diag)
+
+
+def _per_name(weight: Weight, names: tuple[str, ...], missing: float, what: str) -> np.ndarray:
+    if isinstance(weight, Mapping):
+        unknown = [k for k in weight if k not in names]
+        if unknown:
+            raise ControllerError(
+                f"{what}: unknown joint(s) {', '.join(map(repr, unknown))}; joints are: {', '.join(names)}"
+            )
+        return np.array([float(weight.get(n, missing)) for n in names])
+    return np.full(len(names), float(weight))
+
+
+def check_weights(q: np.ndarray, r: np.ndarray, nx: int, nu: int) -> tuple[np.ndarray, np.ndarray]:
+    """Shapes and definiteness of Q (PSD) and R (PD), checked once with clear messages."""
+    q = np.asarray(q, dtype=float)
+    r = np.atleast_2d(np.asarray(r, dtype=float))
+    for name, m, n in (("Q", q, nx), ("R", r, nu)):
+        if m.shape != (n, n):
+            raise ControllerError(f"{name} must be a {n}x{n} matrix, got shape {m.shape}")
+        if not np.allclose(m, m.T, rtol=1e-10, atol=1e-12):
+            raise ControllerError(f"{name} must be a symmetric matrix")
+    if np.linalg.eigvalsh(q).min() < -1e-10 * max(1.0, np.abs(q).max()):
+        raise ControllerError("Q must be positive semi-definite")
+    if np.linalg.eigvalsh(r).min() <= 0:
+        raise ControllerError("R must be positive definite")
+    return q, r
+
+
+# ------------------------------------------------------------ stabilizability
+@dataclass(frozen=True)
+class Stabilizability:
+    """PBH test of (A, B) on the unstable and marginal modes.
+
+    Attributes
+    ----------
+    stabilizable:
+        True when every mode with Re >= -MARGINAL_TOL is controllable.
+    margin:
+        Smallest relative PBH singular value over those modes (0: uncontrollable).
+    modes:
+        Eigenvalues of those modes.
+    uncontrollable:
+        The subset that fails the test.
+    """
+
+    stabilizable: bool
+    margin: float
+    modes: np.ndarray
+    uncontrollable: np.ndarray
+
+
+def stabilizability(a: np.ndarray, b: np.ndarray, *, tol: float = PBH_TOL) -> Stabilizability:
+    """PBH rank test: rank [A - lambda I, B] = n for every unstable or marginal lambda."""
+    n = a.shape[0]
+    scale = max(1.0, float(np.linalg.norm(np.hstack([a, b]), 2)))
+    eig = np.linalg.eigvals(a)
+    modes = eig[eig.real >= -MARGINAL_TOL]
+    margins = []
+    for lam in modes:
+        pbh = np.hstack([a - lam * np.eye(n), b])
+        margins.append(np.linalg.svd(pbh, compute_uv=False)[-1] / scale)
+    margins_arr = np.array(margins)
+    bad = modes[margins_arr < tol] if modes.size else modes
+    margin = float(margins_arr.min()) if modes.size else float("inf")
+    return Stabilizability(bad.size == 0, margin, modes, bad)
+
+
+# ------------------------------------------------------------------ records
+@dataclass(frozen=True)
+class LQRResult:
+    """A fixed-point tangent-space LQR, for inspection.
+
+    Attributes
+    ----------
+    K:
+        Tangent-space gain K~ (nu x d_X).
+    G:
+        Full-state gain K~ U^T (nu x 2 nv): u = u0 - G (x - x0).
+    S:
+        Riccati solution (d_X x d_X).
+    A, B, Q, R:
+        The tangent-space problem (A~, B~, Q~, R).
+    U:
+        Tangent basis (2 nv x d_X).
+    poles:
+        Closed-loop eigenvalues of A~ - B~ K~ (continuous; for a discrete
+        controller, the eigenvalues of the discrete closed loop).
+    open_loop_poles:
+        Eigenvalues of A~.
+    x0, u0:
+        The fixed point.
+    dt:
+        Controller period for a discrete-time design, else None.
+    stabilizability:
+        The PBH report of (A~, B~).
+    """
+
+    K: np.ndarray
+    G: np.ndarray
+    S: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    U: np.ndarray
+    poles: np.ndarray
+    open_loop_poles: np.ndarray
+    x0: np.ndarray
+    u0: np.ndarray
+    dt: float | None
+    stabilizability: Stabilizability
+
+
+def tangent_linearization(
+    robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray, basis: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A~, B~, U) at a fixed point: U^T g_x U and U^T g_u (Eq. 20)."""
+    lin = robot.dynamics.derivatives(x0, u0)
+    u_basis = tangent_basis(robot.state_constraint_jacobian(x0)) if basis is None else basis
+    return u_basis.T @ lin.g_x @ u_basis, u_basis.T @ lin.g_u, u_basis
+
+
+def _raise_not_stabilizable(report: Stabilizability, where: str, hint: str = "") -> None:
+    modes = ", ".join(f"{m.real:+.4g}{m.imag:+.4g}j" for m in report.uncontrollable)
+    raise NotStabilizableError(
+        f"{where}: the linearisation is not stabilizable: the mode(s) {modes} are unstable or "
+        f"marginal and the actuators cannot reach them (PBH test, relative tolerance "
+        f"{PBH_TOL:g}){hint}",
+        modes=report.uncontrollable,
+    )
+
+
+def _preload_hint(robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray) -> str:
+    eq = robot.dynamics.equilibrium(x0[: robot.nq])
+    if eq.unique:
+        return ""
+    s = eq.family.T @ (u0 - eq.u_min)
+    return (
+        f". The holding action here is not unique (a {eq.family_dim}-parameter family); this "
+        f"one has preload {np.round(s, 3).tolist()} N m. An antagonistic preload makes the mode "
+        "controllable: use robot.equilibrium(...) with its default or a non-zero preload"
+    )
+
+
+def lqr_full_state(
+    robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray, q: np.ndarray, r: np.ndarray
+) -> np.ndarray:
+    """Classical LQR on the direct linearisation in the dependent state (Section III).
+
+    Returns the gain when the problem is stabilizable, which for a robot with
+    loop closures it is not: the constraint directions are marginal modes the
+    actuators cannot move, and :class:`NotStabilizableError` says so.
+    """
+    q, r = check_weights(q, r, robot.nx, robot.nu)
+    lin = robot.dynamics.derivatives(x0, u0)
+    report = stabilizability(lin.g_x, lin.g_u)
+    if not report.stabilizable:
+        _raise_not_stabilizable(report, "full-state LQR")
+    s = _care(lin.g_x, lin.g_u, q, r, "full-state LQR")
+    return np.linalg.solve(r, lin.g_u.T @ s)
+
+
+def _care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, where: str) -> np.ndarray:
+    try:
+        s = scipy.linalg.solve_continuous_are(a, b, q, r)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise NotStabilizableError(
+            f"{where}: the Riccati equation has no stabilizing solution ({exc})"
+        ) from None
+    return 0.5 * (s + s.T)
+
+
+def _dare(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, where: str) -> np.ndarray:
+    try:
+        s = scipy.linalg.solve_discrete_are(a, b, q, r)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise NotStabilizableError(
+            f"{where}: the discrete Riccati equation has no stabilizing solution ({exc})"
+        ) from None
+    return 0.5 * (s + s.T)
+
+
+def zero_order_hold(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation of x_dot = A x + B u with u held over dt."""
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = a, b
+    e = scipy.linalg.expm(block * dt)
+    return e[:n, :n], e[:n, n:]
+
+
+# --------------------------------------------------------------- controllers
+class FixedPointLQR:
+    """Tangent-space LQR holding a fixed point (x0, u0), Eq. (25).
+
+    Parameters
+    ----------
+    robot:
+        The robot.
+    x0, u0:
+        A fixed point, g(x0, u0) = 0 (an :class:`~parallel_lqr.dynamics.Equilibrium`
+        can be passed as ``x0`` alone).
+    Q, R:
+        Weights on the full state (2 nv x 2 nv, PSD) and the action (nu x nu,
+        PD); default :func:`weights` with ``k_q, k_v, k_u``.
+    k_q, k_v, k_u:
+        Per-joint weights used when Q or R is not given.
+    rate:
+        Controller rate [Hz] for a discrete-time (zero-order hold) design;
+        ``None`` for the continuous-time one.
+
+    Raises
+    ------
+    NotStabilizableError
+        When (A~, B~) fails the PBH test, naming the mode(s) and, at a
+        singular equilibrium, pointing at the preload.
+    """
+
+    def __init__(
+        self,
+        robot: ParallelRobot,
+        x0: np.ndarray,
+        u0: np.ndarray | None = None,
+        Q: np.ndarray | None = None,
+        R: np.ndarray | None = None,
+        *,
+        k_q: Weight | None = None,
+        k_v: Weight | None = None,
+        k_u: Weight | None = None,
+        rate: float | None = None,
+    ) -> None:
+        if u0 is None and hasattr(x0, "u"):
+            x0, u0 = x0.x, x0.u  # an Equilibrium
+        x0 = np.asarray(x0, dtype=float)
+        u0 = np.asarray(u0, dtype=float)
+        robot.split(x0)
+        robot.dynamics._check_u(u0)
+        q_default, r_default = weights(robot, k_q, k_v, k_u)
+        Q, R = check_weights(
+            q_default if Q is None else Q, r_default if R is None else R, robot.nx, robot.nu
+        )
+        self.robot = robot
+        a, b, u_basis = tangent_linearization(robot, x0, u0)
+        q_t = u_basis.T @ Q @ u_basis
+        report = stabilizability(a, b)
+        if not report.stabilizable:
+            _raise_not_stabilizable(
+                report, f"fixed-point LQR of {robot.name}", _preload_hint(robot, x0, u0)
+            )
+        if rate is None:
+            s = _care(a, b, q_t, R, f"fixed-point LQR of {robot.name}")
+            k = np.linalg.solve(R, b.T @ s)
+            poles = np.linalg.eigvals(a - b @ k)
+            dt = None
+        else:
+            if rate <= 0:
+                raise ControllerError(f"rate must be positive, got {rate}")
+            dt = 1.0 / rate
+            ad, bd = zero_order_hold(a, b, dt)
+            s = _dare(ad, bd, q_t * dt, R * dt, f"discrete LQR of {robot.name}")
+            k = np.linalg.solve(R * dt + bd.T @ s @ bd, bd.T @ s @ ad)
+            poles = np.linalg.eigvals(ad - bd @ k)
+        self.result = LQRResult(
+            K=k,
+            G=k @ u_basis.T,
+            S=s,
+            A=a,
+            B=b,
+            Q=q_t,
+            R=R,
+            U=u_basis,
+            poles=poles,
+            open_loop_poles=np.linalg.eigvals(a),
+            x0=x0,
+            u0=u0,
+            dt=dt,
+            stabilizability=report,
+        )
+        self._x0, self._u0, self._g = x0, u0, self.result.G
+
+    def __call__(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """u = u0 - K~ U^T (x - x0)."""
+        return self._u0 - self._g @ (x - self._x0)
+
+
+@dataclass(frozen=True)
+class TrajectoryLQRResult:
+    """The gain schedule of a :class:`TrajectoryLQR`, at the reference knots.
+
+    Attributes
+    ----------
+    times:
+        Knot times (N,) [s].
+    K:
+        Tangent-space gains K~(t_k) (N, nu, d_X).
+    G:
+        Full-state gains K~ U^T (N, nu, 2 nv).
+    S:
+        Riccati solution S(t_k) (N, d_X, d_X).
+    U, U_dot:
+        Continuous tangent basis and its derivative (N, 2 nv, d_X).
+    A, B:
+        Tangent-space linearisation along the reference (N, d_X, d_X), (N, d_X, nu).
+    S_final:
+        Terminal condition used.
+    min_eig_S:
+        Smallest eigenvalue of S over the knots (PSD check).
+    """
+
+    times: np.ndarray
+    K: np.ndarray
+    G: np.ndarray
+    S: np.ndarray
+    U: np.ndarray
+    U_dot: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    S_final: np.ndarray
+    min_eig_S: float
+
+
+def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Tangent bases U(t_k) continuous in time, and U_dot(t_k) from Eq. (33).
+
+    At each knot the null space of F_x is rotated onto the previous basis
+    (orthogonal Procrustes: the polar factor of N_k^T U_{k-1}), so U^T U = I
+    and F_x U = 0 hold to machine precision and U has no jumps.  U_dot =
+    -F_x^+ F_x_dot U with F_x_dot the derivative of F_x along the reference
+    velocity, evaluated by central differences of F_x along x_dot.
+    """
+    n_knots = reference.times.size
+    nx, d = robot.nx, robot.state_dim
+    u_all = np.empty((n_knots, nx, d))
+    ud_all = np.empty((n_knots, nx, d))
+    prev = None
+    for k in range(n_knots):
+        x, u = reference.states[k], reference.actions[k]
+        f_x = robot.state_constraint_jacobian(x)
+        basis = tangent_basis(f_x)
+        if basis.shape[1] != d:
+            raise ControllerError(
+                f"F_x loses rank at t = {reference.times[k]:.4g} s (tangent space of dimension "
+                f"{basis.shape[1]}, expected {d}): the reference leaves the regular part of the manifold"
+            )
+        if prev is not None:
+            w_left, _, w_right = np.linalg.svd(basis.T @ prev)
+            basis = basis @ (w_left @ w_right)
+        xdot = robot.dynamics.g(x, u)
+        h = 1e-6 / max(1.0, float(np.linalg.norm(xdot)))
+        f_dot = (
+            robot.state_constraint_jacobian(x + h * xdot)
+            - robot.state_constraint_jacobian(x - h * xdot)
+        ) / (2 * h)
+        ud_all[k] = -np.linalg.pinv(f_x) @ f_dot @ basis
+        u_all[k] = prev = basis
+    return u_all, ud_all
+
+
+class TrajectoryLQR:
+    """Tangent-space LQR along a reference trajectory, Eq. (35).
+
+    Parameters
+    ----------
+    robot:
+        The robot.
+    reference:
+        x0(t), u0(t) satisfying the dynamics and the loop closures.
+    Q, R, k_q, k_v, k_u:
+        Weights, as for :class:`FixedPointLQR`.
+    S_final:
+        Terminal Riccati condition (d_X x d_X) in the final tangent basis.
+        Default: the fixed-point solution at the final state when that state
+        is a stabilizable equilibrium, else Q~(tf).
+
+    The differential Riccati equation (14) is integrated backwards with
+    scipy's Radau method (stiff-safe), A~(t), B~(t) linear between knots; S
+    is checked to stay symmetric positive semi-definite.
+    """
+
+    def __init__(
+        self,
+        robot: ParallelRobot,
+        reference: Trajectory,
+        Q: np.ndarray | None = None,
+        R: np.ndarray | None = None,
+        *,
+        k_q: Weight | None = None,
+        k_v: Weight | None = None,
+        k_u: Weight | None = None,
+        S_final: np.ndarray | None = None,
+    ) -> None:
+        if reference.nx != robot.nx or reference.nu != robot.nu:
+            raise ControllerError(
+                f"reference has {reference.nx} states and {reference.nu} actions, "
+                f"{robot.name} needs {robot.nx} and {robot.nu}"
+            )
+        q_default, r_default = weights(robot, k_q, k_v, k_u)
+        Q, R = check_weights(
+            q_default if Q is None else Q, r_default if R is None else R, robot.nx, robot.nu
+        )
+        self.robot, self.reference = robot, reference
+        times = reference.times
+        n_knots, d = times.size, robot.state_dim
+        u_all, ud_all = continuous_basis(robot, reference)
+        a_all = np.empty((n_knots, d, d))
+        b_all = np.empty((n_knots, d, robot.nu))
+        for k in range(n_knots):
+            lin = robot.dynamics.derivatives(reference.states[k], reference.actions[k])
+            a_all[k] = ud_all[k].T @ u_all[k] + u_all[k].T @ lin.g_x @ u_all[k]
+            b_all[k] = u_all[k].T @ lin.g_u
+        q_all = np.einsum("kia,ij,kjb->kab", u_all, Q, u_all)
+        if S_final is None:
+            S_final = self._default_final(reference, u_all[-1], q_all[-1], R, Q)
+        S_final = np.asarray(S_final, dtype=float)
+        if S_final.shape != (d, d):
+            raise ControllerError(f"S_final must be a {d}x{d} matrix, got shape {S_final.shape}")
+        s_all = _riccati_backward(times, a_all, b_all, q_all, R, S_final)
+        min_eig = float(min(np.linalg.eigvalsh(s).min() for s in s_all))
+        if min_eig < -1e-8 * max(1.0, float(np.abs(s_all).max())):
+            raise ControllerError(
+                f"the Riccati solution lost positive semi-definiteness (smallest eigenvalue {min_eig:.3g})"
+            )
+        r_inv = np.linalg.inv(R)
+        k_all = np.einsum("ij,kaj,kab->kib", r_inv, b_all, s_all)
+        g_all = np.einsum("kia,kxa->kix", k_all, u_all)
+        self.result = TrajectoryLQRResult(
+            times, k_all, g_all, s_all, u_all, ud_all, a_all, b_all, S_final, min_eig
+        )
+        self._gains = g_all
+        self._dg = np.diff(g_all, axis=0)
+        self._dx = np.diff(reference.states, axis=0)
+        self._du = np.diff(reference.actions, axis=0)
+
+    def _default_final(self, reference, basis, q_final, r, q_full) -> np.ndarray:
+        x_f, u_f = reference.states[-1], reference.actions[-1]
+        robot = self.robot
+        at_rest = np.linalg.norm(x_f[robot.nq :]) < 1e-9
+        if at_rest and np.linalg.norm(robot.dynamics.g(x_f, u_f)) < 1e-7:
+            try:
+                fixed = FixedPointLQR(robot, x_f, u_f, q_full, r)
+            except NotStabilizableError:
+                return q_final
+            # express the fixed-point solution in this reference's final basis
+            rot = fixed.result.U.T @ basis
+            return rot.T @ fixed.result.S @ rot
+        return q_final
+
+    def __call__(self, x: np.ndarray, t: float) -> np.ndarray:
+        """u = u0(t) - K~(t) U(t)^T (x - x0(t)), gains and reference linear between knots."""
+        k, w = self.reference.locate(t)
+        ref = self.reference
+        x0 = ref.states[k] + w * self._dx[k]
+        u0 = ref.actions[k] + w * self._du[k]
+        gain = self._gains[k] + w * self._dg[k]
+        return u0 - gain @ (x - x0)
+
+
+def _riccati_backward(
+    times: np.ndarray,
+    a_all: np.ndarray,
+    b_all: np.ndarray,
+    q_all: np.ndarray,
+    r: np.ndarray,
+    s_final: np.ndarray,
+) -> np.ndarray:
+    """Integrate -S_dot = S A + A^T S - S B R^-1 B^T S + Q from tf back to t0 (Eq. 14)."""
+    d = a_all.shape[1]
+    r_inv = np.linalg.inv(r)
+    t0 = times[0]
+    dt_knot = np.diff(times)
+    uniform = bool(np.allclose(dt_knot, dt_knot[0]))
+
+    def interp(arr: np.ndarray, t: float) -> np.ndarray:
+        if t <= times[0]:
+            return arr[0]
+        if t >= times[-1]:
+            return arr[-1]
+        if uniform:
+            k = min(int((t - t0) / dt_knot[0]), times.size - 2)
+        else:
+            k = int(np.searchsorted(times, t, side="right")) - 1
+        w = (t - times[k]) / (times[k + 1] - times[k])
+        return arr[k] + w * (arr[k + 1] - arr[k])
+
+    def rhs(tau: float, s_flat: np.ndarray) -> np.ndarray:
+        t = times[-1] - tau  # integrate in reversed time tau = tf - t
+        s = s_flat.reshape(d, d)
+        a, b, q = interp(a_all, t), interp(b_all, t), interp(q_all, t)
+        sb = s @ b
+        ds = s @ a + a.T @ s - sb @ r_inv @ sb.T + q
+        return (0.5 * (ds + ds.T)).ravel()
+
+    span = times[-1] - times[0]
+    sol = solve_ivp(
+        rhs,
+        (0.0, span),
+        s_final.ravel(),
+        method="Radau",
+        t_eval=(times[-1] - times[::-1]),
+        rtol=1e-8,
+        atol=1e-10,
+    )
+    if not sol.success:
+        raise ControllerError(f"the Riccati integration failed: {sol.message}")
+    s_rev = sol.y.T.reshape(-1, d, d)[::-1]
+    return 0.5 * (s_rev + np.transpose(s_rev, (0, 2, 1)))
