@@ -45,6 +45,28 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--pose", help="named pose (default: the first in the file)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser(
+        "stabilize",
+        help="test case A: hold a pose under pushes at the end effector",
+        description="Hold a pose with the tangent-space LQR (or computed torque) while "
+        "horizontal pushes act at the end effector; defaults reproduce the paper's case A.",
+    )
+    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("--pose", help="pose to hold (default: upright, else the first pose)")
+    p.add_argument("--duration", type=float, default=30.0, help="run length [s] (30)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the push magnitudes (0)")
+    p.add_argument("--disturbance-max", type=float, default=15.0, help="pushes ~ U(-F, 0) N (15)")
+    p.add_argument("--rate", type=float, default=1000.0, help="controller rate [Hz] (1000)")
+    p.add_argument("--controller", choices=["lqr", "ct", "both"], default="lqr")
+    p.add_argument("--trials", type=int, default=0, help="robustness campaign over N seeds")
+    p.add_argument("--mass-scale", type=float, default=1.0, help="plant mass error factor")
+    p.add_argument("--noise", type=float, default=0.0, help="measurement noise on q [rad]")
+    p.add_argument("--delay", type=int, default=0, help="control delay [periods]")
+    p.add_argument("--no-effort-limit", action="store_true", help="do not saturate")
+    p.add_argument("--out", default="parallel-lqr-stabilize", help="output folder")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_stabilize)
     return parser
 
 
@@ -70,6 +92,64 @@ def _cmd_check(args: argparse.Namespace) -> int:
     for key in ("equilibrium", "lqr"):
         if key in report:
             print(f"{key:<16} {json.dumps(report[key], default=_jsonable)}")
+    return 0
+
+
+def _cmd_stabilize(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from parallel_lqr.cases import HoldOptions, hold_campaign, hold_pose
+    from parallel_lqr.plotting import plot_errors, save_figure
+    from parallel_lqr.robot import load_robot
+
+    robot = load_robot(args.robot)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
+    reports: dict[str, Any] = {}
+    for name in controllers:
+        options = HoldOptions(
+            pose=args.pose,
+            duration=args.duration,
+            seed=args.seed,
+            max_force=args.disturbance_max,
+            rate=args.rate,
+            controller=name,
+            effort_limit=not args.no_effort_limit,
+            mass_scale=args.mass_scale,
+            noise=args.noise,
+            delay=args.delay,
+        )
+        if args.trials:
+            reports[name] = hold_campaign(args.robot, options, args.trials, progress=not args.json)
+            continue
+        res, report = hold_pose(robot, options, progress=not args.json)
+        x_ref = robot.equilibrium(report["pose"]).x
+        title = f"{robot.name}: {name.upper()} holding '{report['pose']}'"
+        files = save_figure(plot_errors(res, x_ref, title=title), out / f"hold_{name}")
+        files.append(res.save(out / f"hold_{name}.npz"))
+        files.append(res.save(out / f"hold_{name}.csv"))
+        report["files"] = [str(f) for f in files]
+        reports[name] = report
+    summary = dict(reports[controllers[0]])
+    if len(controllers) > 1:
+        summary["ct"] = reports["ct"]
+    (out / "stabilize.json").write_text(json.dumps(summary, indent=2))
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for name, rep in reports.items():
+            if args.trials:
+                print(
+                    f"{name}: recovery rate {rep['recovery_rate']:.1%} over {rep['trials']} seeds, "
+                    f"peak error median {rep['max_error']['median']:.3g} rad"
+                )
+            else:
+                print(
+                    f"{name}: recovered={rep['recovered']} max error {rep['max_error']:.3g} rad, "
+                    f"final {rep['final_error']:.2g} rad, max action {rep['max_action']:.4g} N m"
+                )
+        print(f"wrote {out}/")
     return 0
 
 

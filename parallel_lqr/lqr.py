@@ -70,7 +70,8 @@ def _per_name(weight: Weight, names: tuple[str, ...], missing: float, what: str)
         unknown = [k for k in weight if k not in names]
         if unknown:
             raise ControllerError(
-                f"{what}: unknown joint(s) {', '.join(map(repr, unknown))}; joints are: {', '.join(names)}"
+                f"{what}: unknown joint(s) {', '.join(map(repr, unknown))}; "
+                f"joints are: {', '.join(names)}"
             )
         return np.array([float(weight.get(n, missing)) for n in names])
     return np.full(len(names), float(weight))
@@ -406,7 +407,8 @@ def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.nd
         if basis.shape[1] != d:
             raise ControllerError(
                 f"F_x loses rank at t = {reference.times[k]:.4g} s (tangent space of dimension "
-                f"{basis.shape[1]}, expected {d}): the reference leaves the regular part of the manifold"
+                f"{basis.shape[1]}, expected {d}): the reference leaves the regular part "
+                "of the manifold"
             )
         if prev is not None:
             w_left, _, w_right = np.linalg.svd(basis.T @ prev)
@@ -484,7 +486,8 @@ class TrajectoryLQR:
         min_eig = float(min(np.linalg.eigvalsh(s).min() for s in s_all))
         if min_eig < -1e-8 * max(1.0, float(np.abs(s_all).max())):
             raise ControllerError(
-                f"the Riccati solution lost positive semi-definiteness (smallest eigenvalue {min_eig:.3g})"
+                "the Riccati solution lost positive semi-definiteness "
+                f"(smallest eigenvalue {min_eig:.3g})"
             )
         r_inv = np.linalg.inv(R)
         k_all = np.einsum("ij,kaj,kab->kib", r_inv, b_all, s_all)

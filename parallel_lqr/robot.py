@@ -150,6 +150,7 @@ class ParallelRobot:
             )
         self.end_effector = self._end_effector_frame()
         self._poses: dict[str, np.ndarray] = {}
+        self._holding: dict[Any, Equilibrium] = {}
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -413,6 +414,24 @@ class ParallelRobot:
             raise DynamicsError(f"expected a state of shape ({self.nx},), got {x.shape}")
         return x[: self.nq], x[self.nq :]
 
+    def scaled(self, mass: float = 1.0) -> ParallelRobot:
+        """A copy whose link masses and inertias are multiplied by ``mass``.
+
+        A plant for model-error studies: the controller keeps the nominal
+        model, the simulation integrates this one.
+        """
+        if mass <= 0:
+            raise DynamicsError(f"mass scale must be positive, got {mass}")
+        other = ParallelRobot(self.description)
+        for i in range(1, other.model.njoints):
+            inertia = other.model.inertias[i]
+            other.model.inertias[i] = pin.Inertia(
+                inertia.mass * mass, inertia.lever, inertia.inertia * mass
+            )
+        other.data = other.model.createData()
+        other._poses = dict(self._poses)
+        return other
+
     # ---------------------------------------------------------------- frames
     def frame_id(self, name: str) -> int:
         """Id of a frame of the model, with the valid names in the error."""
@@ -439,20 +458,35 @@ class ParallelRobot:
 
         return ConstrainedDynamics(self)
 
-    def equilibrium(self, pose: str | np.ndarray | None = None, **kwargs: Any) -> Equilibrium:
-        """Holding equilibrium at a pose; see :meth:`ConstrainedDynamics.equilibrium`."""
-        q = (
-            self.pose(pose)
-            if pose is None or isinstance(pose, str)
-            else self.project_configuration(pose)
-        )
-        preload = None
-        if isinstance(pose, str) or pose is None:
+    def equilibrium(
+        self, pose: str | np.ndarray | None = None, preload: float | np.ndarray | None = None
+    ) -> Equilibrium:
+        """Holding equilibrium at a pose, with the action a controller should use.
+
+        Where the holding action is unique this is it.  At a forward
+        singularity it is a family (:meth:`ConstrainedDynamics.equilibrium`)
+        and the member is, in this order: ``preload`` if given (0 gives the
+        minimum-norm action), the pose's ``preload`` in the YAML, or the
+        robust default of :func:`parallel_lqr.preload.choose_holding_action`
+        (computed once per pose by simulated pushes, then cached).
+        """
+        name: str | None = None
+        if pose is None or isinstance(pose, str):
             name = pose or self.default_pose_name()
-            if name is not None:
+            q = self.pose(name)
+            if preload is None and name is not None:
                 preload = self.description.poses[name].preload
-        kwargs.setdefault("preload", preload)
-        return self.dynamics.equilibrium(q, **kwargs)
+        else:
+            q = self.project_configuration(pose)
+        eq = self.dynamics.equilibrium(q, preload=preload)
+        if preload is None and not eq.unique:
+            key = name if name is not None else tuple(np.round(q, 12))
+            if key not in self._holding:
+                from parallel_lqr.preload import choose_holding_action
+
+                self._holding[key] = choose_holding_action(self, q).equilibrium
+            eq = self._holding[key]
+        return eq
 
     # ------------------------------------------------------------- internals
     def _check_q(self, q: np.ndarray) -> np.ndarray:

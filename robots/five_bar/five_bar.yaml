@@ -18,4 +18,10 @@ poses:
   home: {q1: 1.9798834983170415, q2: -1.4510577000764302, q5: 1.1617091552727516, q4: 1.4510577000764302}
   # Paper Fig. 5: the two distal links coincident, E at its highest point
   # above the coincident elbows (a forward singularity, q3 = 0).
-  upright: {q1: 1.2829793788484856, q2: 0.287816947946411, q5: 1.8586132747413076, q4: -0.287816947946411}
+  # The holding action there is a one-parameter family; the preload [N m] along
+  # it is the one parallel_lqr.preload.choose_holding_action finds: holding
+  # torques at half the effort limit (150 N m), sign by simulated pushes
+  # (recovers a single 0.2 s push of 20 N at E; the other sign 13 N).
+  upright:
+    joints: {q1: 1.2829793788484856, q2: 0.287816947946411, q5: 1.8586132747413076, q4: -0.287816947946411}
+    preload: 100.45

@@ -1,0 +1,104 @@
+"""Figures in the style of the paper (matplotlib, no display needed)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from parallel_lqr.simulation import Disturbance, SimulationResult
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def shade_disturbances(ax, disturbances: Sequence[Disturbance]) -> None:
+    for d in disturbances:
+        ax.axvspan(d.start, d.start + d.duration, color="0.85", zorder=0, lw=0)
+
+
+def plot_errors(
+    result: SimulationResult,
+    x_ref: np.ndarray,
+    *,
+    title: str = "",
+    action_panel: bool = True,
+) -> Figure:
+    """Fig. 5 style: each joint's error over time, grey bands where a force acts."""
+    plt = _pyplot()
+    rows = 2 if action_panel else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(9, 3.2 * rows), sharex=True, squeeze=False)
+    ax = axes[0, 0]
+    nq = len(result.joint_names)
+    err = result.states[:, :nq] - np.asarray(x_ref)[:nq]
+    shade_disturbances(ax, result.disturbances)
+    for i, name in enumerate(result.joint_names):
+        ax.plot(result.times, err[:, i], lw=1.2, label=name)
+    ax.set_ylabel("joint error [rad]")
+    ax.legend(loc="upper right", ncol=nq, fontsize=8)
+    ax.grid(alpha=0.3)
+    if title:
+        ax.set_title(title)
+    if action_panel:
+        ax2 = axes[1, 0]
+        shade_disturbances(ax2, result.disturbances)
+        for i, name in enumerate(result.actuated_names):
+            ax2.plot(result.times, result.actions[:, i], lw=1.2, label=f"u {name}")
+        ax2.set_ylabel("action [N m]")
+        ax2.legend(loc="upper right", fontsize=8)
+        ax2.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
+
+
+def plot_tracking(
+    results: dict[str, SimulationResult],
+    reference_times: np.ndarray,
+    reference_states: np.ndarray,
+    crossings: Sequence[float] = (),
+) -> Figure:
+    """Fig. 7 style: actual (solid) and reference (dashed) angles per controller."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(
+        len(results), 1, figsize=(9, 3.4 * len(results)), sharex=True, squeeze=False
+    )
+    for ax, (label, res) in zip(axes[:, 0], results.items(), strict=True):
+        shade_disturbances(ax, res.disturbances)
+        nq = len(res.joint_names)
+        for i, name in enumerate(res.joint_names):
+            (line,) = ax.plot(res.times, res.states[:, i], lw=1.3, label=name)
+            ax.plot(reference_times, reference_states[:, i], "--", color=line.get_color(), lw=1)
+        for t in crossings:
+            ax.axvline(t, color="k", lw=1.2)
+        if res.diverged_at is not None:
+            ax.axvline(res.diverged_at, color="r", lw=1, ls=":")
+        ax.set_ylabel("angle [rad]")
+        ax.set_title(label)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", ncol=nq, fontsize=8)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
+    """Save as PNG and SVG next to each other; returns both paths."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    paths = [stem.with_suffix(".png"), stem.with_suffix(".svg")]
+    fig.savefig(paths[0], dpi=120)
+    fig.savefig(paths[1])
+    _pyplot().close(fig)
+    return paths
