@@ -37,4 +37,39 @@ def check_report(robot: ParallelRobot | str | Path, pose: str | None = None) -> 
         "residual": float(np.linalg.norm(robot.residual(q))),
         "singularity_measure": robot.singularity_measure(q),
     }
+    eq_min = robot.dynamics.equilibrium(q)
+    report["equilibrium"] = {
+        "u0": eq_min.u_min.tolist(),
+        "acceleration_residual": eq_min.residual,
+        "unique": eq_min.unique,
+        "family_dim": eq_min.family_dim,
+    }
+    report["lqr"] = lqr_report(robot, name if name is not None else q)
     return report
+
+
+def lqr_report(robot: ParallelRobot, pose: str | np.ndarray) -> dict[str, Any]:
+    """Poles of the tangent-space linearisation at the held pose, open and closed loop."""
+    from parallel_lqr.errors import NotStabilizableError
+    from parallel_lqr.lqr import FixedPointLQR, stabilizability, tangent_linearization
+
+    eq = robot.equilibrium(pose)
+    a, b, _ = tangent_linearization(robot, eq.x, eq.u)
+    out: dict[str, Any] = {
+        "u0": eq.u.tolist(),
+        "preload": eq.preload.tolist(),
+        "controllability_margin": stabilizability(a, b).margin,
+        "open_loop_poles": _pairs(np.linalg.eigvals(a)),
+        "weights": dict(robot.description.weights),
+    }
+    try:
+        out["closed_loop_poles"] = _pairs(FixedPointLQR(robot, eq).result.poles)
+    except NotStabilizableError as exc:
+        out["closed_loop_poles"] = None
+        out["error"] = str(exc)
+    return out
+
+
+def _pairs(values: np.ndarray) -> list[list[float]]:
+    order = np.lexsort((values.imag, values.real))
+    return [[float(values[i].real), float(values[i].imag)] for i in order]

@@ -1,0 +1,94 @@
+"""The command line: JSON contracts, and exit status 2 with no traceback on bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from parallel_lqr.cli import main
+
+from .conftest import FIVE_BAR
+
+
+def run_json(capsys, *args):
+    assert main(list(args)) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_check_home_json(capsys):
+    out = run_json(capsys, "check", str(FIVE_BAR), "--pose", "home", "--json")
+    assert {
+        "name",
+        "nq",
+        "nv",
+        "nu",
+        "n_constraints",
+        "constraint_rank",
+        "state_dim",
+        "pose",
+        "configuration",
+        "residual",
+        "singularity_measure",
+    } <= set(out)
+    assert (out["nq"], out["nu"], out["constraint_rank"], out["state_dim"]) == (4, 2, 2, 4)
+    assert out["residual"] < 1e-10 and out["singularity_measure"] > 0.1
+    assert (
+        out["equilibrium"]["unique"] is True and out["equilibrium"]["acceleration_residual"] < 1e-9
+    )
+    assert all(re < 0 for re, _ in out["lqr"]["closed_loop_poles"])
+
+
+def test_check_upright_json_reports_the_singularity_and_the_family(capsys):
+    out = run_json(capsys, "check", str(FIVE_BAR), "--pose", "upright", "--json")
+    assert out["singularity_measure"] < 1e-6
+    eq = out["equilibrium"]
+    assert eq["unique"] is False and eq["family_dim"] == 1
+    assert abs(eq["u0"][0] + eq["u0"][1]) < 1e-9  # minimum norm: symmetric torques
+    lqr = out["lqr"]
+    assert lqr["preload"][0] > 50 and lqr["controllability_margin"] > 0
+    assert any(re > 0 for re, _ in lqr["open_loop_poles"])
+    assert all(re < 0 for re, _ in lqr["closed_loop_poles"])
+    assert lqr["weights"] == {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
+
+
+def test_check_text_output(capsys):
+    assert main(["check", str(FIVE_BAR)]) == 0
+    assert "d_X = 4" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["check", "missing.yaml"], "missing.yaml: file not found"),
+        (["check", str(FIVE_BAR), "--pose", "sideways"], "no pose named 'sideways'"),
+    ],
+)
+def test_bad_input_exits_2_without_traceback(args, message):
+    proc = subprocess.run(
+        [sys.executable, "-m", "parallel_lqr", *args], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert message in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_bad_yaml_exits_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("urdf: [\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "parallel_lqr", "check", str(bad)], capture_output=True, text=True
+    )
+    assert proc.returncode == 2 and "invalid YAML" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_stabilize_short_run_writes_plot_record_and_json(capsys, tmp_path):
+    out = run_json(
+        capsys, "stabilize", str(FIVE_BAR), "--duration", "4", "--out", str(tmp_path), "--json"
+    )
+    assert out["recovered"] is True and out["final_error"] < 1e-3
+    assert {"max_error", "max_action", "max_residual", "disturbances", "rate"} <= set(out)
+    assert out["disturbances"][0][:2] == [1.5, 0.2]
+    for name in ("hold_lqr.png", "hold_lqr.svg", "hold_lqr.npz", "hold_lqr.csv", "stabilize.json"):
+        assert (tmp_path / name).stat().st_size > 0

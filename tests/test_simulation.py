@@ -1,0 +1,119 @@
+"""The closed-loop simulator on short runs: drift, timing, saturation, divergence, files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from parallel_lqr import SimulationDiverged
+from parallel_lqr.cases import HoldOptions, hold_pose
+from parallel_lqr.ct import ComputedTorque
+from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.simulation import Disturbance, SimulationResult, paper_disturbances, simulate
+
+
+def test_free_motion_keeps_energy_and_stays_on_the_manifold(five_bar):
+    x0 = five_bar.state(five_bar.pose("home"))
+    res = simulate(five_bar, lambda x, t: np.zeros(2), x0, 2.0, rate=1000)
+    energy = np.array([five_bar.dynamics.energy(x) for x in res.states])
+    assert np.abs(energy - energy[0]).max() < 1e-4 * abs(energy[0])  # RK4 + projection at 1 ms
+    assert res.residuals.max() < 1e-6  # drift of one step before projection
+    assert max(np.linalg.norm(five_bar.state_constraint(x)) for x in res.states) < 1e-10
+
+
+def test_paper_disturbances_follow_the_protocol():
+    pushes = paper_disturbances(30.0, seed=3)
+    assert len(pushes) == 10
+    assert [p.start for p in pushes] == pytest.approx([1.5 + 3 * i for i in range(10)])
+    assert all(p.duration == 0.2 and -15 < p.force[0] < 0 and p.force[1] == 0 for p in pushes)
+    assert paper_disturbances(30.0, seed=3) == pushes
+
+
+def test_forces_act_exactly_in_their_windows(five_bar):
+    eq = five_bar.equilibrium("home")
+    push = Disturbance(0.05, 0.03, (-4.0, 0.0, 0.0))
+    res = simulate(five_bar, FixedPointLQR(five_bar, eq), eq.x, 0.12, disturbances=[push])
+    active = res.forces[:, 0] != 0
+    assert res.times[active][0] == pytest.approx(0.05)
+    assert res.times[active][-1] == pytest.approx(0.079)
+    assert active.sum() == 30
+
+
+def test_saturation_clips_and_is_reported(five_bar):
+    eq = five_bar.equilibrium("home")
+    res = simulate(
+        five_bar,
+        lambda x, t: eq.u + 500.0,
+        eq.x,
+        0.05,
+        effort_limit=True,
+        raise_on_divergence=False,
+    )
+    assert res.saturated
+    assert np.abs(res.actions).max() <= 150.0
+    assert res.events[0]["kind"] == "saturation" and res.events[0]["time"] == 0.0
+
+
+def test_divergence_stops_the_run_and_keeps_the_data(five_bar):
+    eq = five_bar.equilibrium("home")
+    with pytest.raises(SimulationDiverged, match="diverged at t =") as info:
+        simulate(five_bar, lambda x, t: np.array([4000.0, -4000.0]), eq.x, 2.0, speed_limit=20.0)
+    partial = info.value.result
+    assert partial.diverged_at is not None and 0 < partial.times[-1] < 2.0
+    assert np.all(np.isfinite(partial.states))
+
+
+def test_record_round_trips_through_npz_and_csv(five_bar, tmp_path):
+    eq = five_bar.equilibrium("home")
+    res = simulate(
+        five_bar,
+        FixedPointLQR(five_bar, eq),
+        eq.x,
+        0.05,
+        disturbances=[Disturbance(0.0, 0.02, (1.0, 0, 0))],
+    )
+    back = SimulationResult.load(res.save(tmp_path / "run.npz"))
+    np.testing.assert_array_equal(back.states, res.states)
+    assert back.disturbances == res.disturbances and back.joint_names == res.joint_names
+    table = np.loadtxt(res.save(tmp_path / "run.csv"), delimiter=",", skiprows=1)
+    np.testing.assert_allclose(table[:, 1:9], res.states)
+    assert (tmp_path / "run.csv").read_text().startswith("t,q:q1,q:q2")
+
+
+def test_model_error_noise_and_delay_are_applied(five_bar):
+    eq = five_bar.equilibrium("home")
+    ctrl = FixedPointLQR(five_bar, eq)
+    heavy = five_bar.scaled(1.2)
+    assert heavy.dynamics.energy(eq.x) == pytest.approx(1.2 * five_bar.dynamics.energy(eq.x))
+    res = simulate(five_bar, ctrl, eq.x, 0.5, plant=heavy, noise=1e-3, delay=1)
+    # no integral action: a 20 % heavier plant sags by a bounded offset (about 0.1 rad)
+    assert np.abs(res.states[-1, :4] - eq.x[:4]).max() < 0.2
+    assert np.abs(res.commanded[1:] - res.commanded[:-1]).max() > 0  # noise reaches the law
+
+
+def test_case_a_short_run_recovers_with_lqr_and_ct_torques_explode(five_bar):
+    options = HoldOptions(duration=4.0, seed=1)
+    res, report = hold_pose(five_bar, options)
+    assert report["recovered"] and report["final_error"] < 1e-3
+    assert report["max_residual"] < 1e-6
+    _, ct = hold_pose(five_bar, HoldOptions(duration=4.0, seed=1, controller="ct"))
+    assert not ct["recovered"]
+    assert ct["max_commanded_action"] > 1e6 and ct["saturated"]
+
+
+def test_computed_torque_holds_home_away_from_singularities(five_bar):
+    eq = five_bar.equilibrium("home")
+    x0 = eq.x.copy()
+    x0[0] += 0.02
+    res = simulate(five_bar, ComputedTorque(five_bar, eq.x), x0, 1.0)
+    assert np.abs(res.states[-1, :4] - eq.x[:4]).max() < 1e-3
+
+
+def test_default_preload_recovers_a_15n_push_at_upright(five_bar):
+    eq = five_bar.equilibrium("upright")
+    assert eq.preload[0] > 50  # from the YAML: half the effort limit
+    push = Disturbance(0.1, 0.2, (-15.0, 0.0, 0.0))
+    res = simulate(
+        five_bar, FixedPointLQR(five_bar, eq), eq.x, 2.5, disturbances=[push], effort_limit=True
+    )
+    assert np.abs(res.states[-1, :4] - eq.x[:4]).max() < 1e-3
