@@ -115,7 +115,7 @@ def test_trajectory_gain_converges_to_the_fixed_point_gain(five_bar):
 
 
 def swing(five_bar, duration=1.0, dt=2e-3):
-    """An open-loop swing from home under a smooth torque, integrated finely: a feasible reference."""
+    """Open-loop swing from home under a smooth torque, integrated finely: a feasible reference."""
     eq = five_bar.equilibrium("home")
     ctrl = lambda x, t: eq.u + np.array([15.0, -10.0]) * np.sin(2 * np.pi * t)  # noqa: E731
     res = simulate(five_bar, ctrl, eq.x, duration, rate=1 / dt, substeps=4)
