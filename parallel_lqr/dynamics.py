@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
+from scipy.linalg.lapack import dsysv as _sysv
 
 from parallel_lqr.errors import DynamicsError
 from parallel_lqr.robot import LOCAL, LWA, RANK_TOL
@@ -173,7 +173,11 @@ class ConstrainedDynamics:
         self.data = robot.model.createData()
         self.data_d = robot.model.createData()
         self.baumgarte = baumgarte
-        self._zero_forces = [pin.Force.Zero() for _ in range(self.model.njoints)]
+        n, r = robot.nv, robot.constraint_rank
+        self._zero_v = np.zeros(n)
+        self._jac = np.zeros((robot.n_constraints, n))
+        self._gamma = np.zeros(robot.n_constraints)
+        self._kkt = np.zeros((n + r, n + r))
 
     # --------------------------------------------------------------- forward
     def g(self, x: np.ndarray, u: np.ndarray, external: External = None) -> np.ndarray:
@@ -184,43 +188,55 @@ class ConstrainedDynamics:
         """Solve the KKT system at (x, u); also returns the constraint forces."""
         q, v = self.robot.split(x)
         u = self._check_u(u)
-        m, j, gamma, h = self._terms(q, v)
-        tau = self.robot.S @ u - h + self._tau_external(external)
-        a, lam = self._solve_kkt(m, j, tau, -gamma)
-        return ForwardDynamics(np.concatenate([v, a]), a, lam)
+        kkt, _, gamma, h = self._terms(q, v)
+        n = self.model.nv
+        rhs = np.empty(kkt.shape[0])
+        rhs[:n] = self.robot.S @ u - h + self._tau_external(external)
+        rhs[n:] = -gamma
+        sol = _solve_symmetric(kkt, rhs)
+        return ForwardDynamics(np.concatenate([v, sol[:n]]), sol[:n], -sol[n:])
 
     def _terms(
         self, q: np.ndarray, v: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Kinematics and dynamics terms at (q, v).
+
+        Returns the symmetric KKT matrix [[M, J^T], [J, 0]] (upper triangle
+        valid: Pinocchio's CRBA fills only M's upper triangle), J, gamma and h.
+        The unknowns of that matrix are (a, -lam).
+        """
         model, data, robot = self.model, self.data, self.robot
+        n = model.nv
         pin.computeJointJacobians(model, data, q)
-        pin.forwardKinematics(model, data, q, v, np.zeros(self.model.nv))
+        pin.forwardKinematics(model, data, q, v, self._zero_v)
         pin.updateFramePlacements(model, data)
-        m = pin.crba(model, data, q)
-        m = np.triu(m) + np.triu(m, 1).T
+        pin.crba(model, data, q)
         h = pin.nonLinearEffects(model, data, q, v)
-        nc = robot.n_constraints
-        jac = np.empty((nc, model.nv))
-        gamma = np.empty(nc)
+        jac, gamma = self._jac, self._gamma
         for c in robot.closures:
             r, size = c.rows[0], c.size
-            ja = pin.getFrameJacobian(model, data, c.frame_a, LWA)
-            jb = pin.getFrameJacobian(model, data, c.frame_b, LWA)
-            jac[r : r + size] = (ja - jb)[:size]
-            gamma[r : r + size] = (
-                self._frame_acceleration(data, c.frame_a)
-                - self._frame_acceleration(data, c.frame_b)
-            )[:size]
+            jac[r : r + size] = (
+                pin.getFrameJacobian(model, data, c.frame_a, LWA)[:size]
+                - pin.getFrameJacobian(model, data, c.frame_b, LWA)[:size]
+            )
+            gamma[r : r + size] = self._frame_acceleration(
+                data, c.frame_a, size
+            ) - self._frame_acceleration(data, c.frame_b, size)
         rows = robot.rows
-        jac, gamma = jac[rows], gamma[rows]
+        j, g = jac[rows], gamma[rows]
         alpha, beta = self.baumgarte
         if alpha or beta:
-            gamma = gamma + 2.0 * alpha * (jac @ v) + beta**2 * self._position_error(data)
-        return m, jac, gamma, h
+            g = g + 2.0 * alpha * (j @ v) + beta**2 * self._position_error(data)
+        kkt = self._kkt
+        kkt[:n, :n] = data.M
+        kkt[:n, n:] = j.T
+        return kkt, j, g, h
 
-    def _frame_acceleration(self, data: pin.Data, fid: int) -> np.ndarray:
-        """World classical acceleration of the frame origin and world angular acceleration."""
+    def _frame_acceleration(self, data: pin.Data, fid: int, size: int) -> np.ndarray:
+        """World classical acceleration of the frame origin (and world angular acceleration)."""
         lin = pin.getFrameClassicalAcceleration(self.model, data, fid, LWA).linear
+        if size == 3:
+            return lin
         ang = pin.getFrameAcceleration(self.model, data, fid, LWA).angular
         return np.concatenate([lin, ang])
 
@@ -235,21 +251,6 @@ class ConstrainedDynamics:
                     ma.rotation.T @ mb.rotation
                 )
         return out[self.robot.rows]
-
-    def _solve_kkt(
-        self, m: np.ndarray, j: np.ndarray, tau: np.ndarray, rhs_c: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        n, r = m.shape[0], j.shape[0]
-        kkt = np.zeros((n + r, n + r))
-        kkt[:n, :n] = m
-        kkt[:n, n:] = -j.T
-        kkt[n:, :n] = j
-        rhs = np.concatenate([tau, rhs_c])
-        try:
-            sol = np.linalg.solve(kkt, rhs)
-        except np.linalg.LinAlgError:
-            sol = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
-        return sol[:n], sol[n:]
 
     def _tau_external(self, external: External) -> np.ndarray:
         tau = np.zeros(self.model.nv)
@@ -279,12 +280,13 @@ class ConstrainedDynamics:
         q, v = self.robot.split(x)
         u = self._check_u(u)
         model, robot, n = self.model, self.robot, self.model.nv
-        m, j, gamma, h = self._terms(q, v)
+        kkt, j, gamma, h = self._terms(q, v)
         wrenches = self._wrenches(external)
         tau_ext = np.zeros(n)
         for fid, w in wrenches:
             tau_ext += pin.getFrameJacobian(model, self.data, fid, LWA).T @ w
-        a, lam = self._solve_kkt(m, j, robot.S @ u - h + tau_ext, -gamma)
+        sol0 = _solve_symmetric(kkt, np.concatenate([robot.S @ u - h + tau_ext, -gamma]))
+        a, lam = sol0[:n], -sol0[n:]
 
         # world-fixed wrenches acting on the tree: constraint forces and external ones
         full = np.zeros(robot.n_constraints)
@@ -332,20 +334,13 @@ class ConstrainedDynamics:
             dr2_dv = dr2_dv + 2 * alpha * j
 
         r = j.shape[0]
-        kkt = np.zeros((n + r, n + r))
-        kkt[:n, :n] = m
-        kkt[:n, n:] = -j.T
-        kkt[n:, :n] = j
         rhs = np.zeros((n + r, 2 * n + robot.nu))
         rhs[:n, :n] = -dr1_dq
         rhs[:n, n : 2 * n] = -dr1_dv
         rhs[n:, :n] = -dr2_dq
         rhs[n:, n : 2 * n] = -dr2_dv
         rhs[:n, 2 * n :] = robot.S
-        try:
-            sol = scipy.linalg.solve(kkt, rhs)
-        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
-            sol = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
+        sol = _solve_symmetric(kkt, rhs)
         g_x = np.zeros((2 * n, 2 * n))
         g_x[:n, n:] = np.eye(n)
         g_x[n:, :] = sol[:n, : 2 * n]
@@ -417,13 +412,12 @@ class ConstrainedDynamics:
             raise DynamicsError(
                 f"expected {robot.nu} actuated accelerations, got shape {a_actuated.shape}"
             )
-        m, j, gamma, h = self._terms(q, v)
+        _, j, gamma, _ = self._terms(q, v)
         tau_ext = self._tau_external(external)
-        select = robot.S.T
-        kin = np.vstack([j, select])
+        kin = np.vstack([j, robot.S.T])
         a = np.linalg.lstsq(kin, np.concatenate([-gamma, a_actuated]), rcond=None)[0]
         forces = np.hstack([robot.S, j.T])
-        rhs = m @ a + h - tau_ext
+        rhs = pin.rnea(self.model, self.data_d, q, v, a) - tau_ext
         sol = np.linalg.lstsq(forces, rhs, rcond=None)[0]
         residual = float(np.linalg.norm(forces @ sol - rhs))
         return InverseDynamics(
@@ -486,11 +480,12 @@ class ConstrainedDynamics:
     def energy(self, x: np.ndarray) -> float:
         """Total mechanical energy, kinetic + gravitational potential [J]."""
         q, v = self.robot.split(x)
-        m = pin.crba(self.model, self.data, q)
-        m = np.triu(m) + np.triu(m, 1).T
-        return float(0.5 * v @ m @ v + pin.computePotentialEnergy(self.model, self.data, q))
+        kinetic = pin.computeKineticEnergy(self.model, self.data_d, q, v)
+        return float(kinetic + pin.computePotentialEnergy(self.model, self.data_d, q))
 
     def _check_u(self, u: np.ndarray) -> np.ndarray:
+        if type(u) is np.ndarray and u.shape == (self.robot.nu,) and u.dtype == float:
+            return u
         u = np.asarray(u, dtype=float).ravel()
         if u.shape != (self.robot.nu,):
             raise DynamicsError(
@@ -498,3 +493,15 @@ class ConstrainedDynamics:
                 f"({', '.join(self.robot.actuated_names)}), got shape {u.shape}"
             )
         return u
+
+
+def _solve_symmetric(kkt: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve the symmetric (indefinite) KKT system from its upper triangle (LAPACK sysv).
+
+    Falls back to least squares when the matrix is singular (F_x rank loss).
+    """
+    _, _, sol, info = _sysv(kkt, rhs, lower=0)
+    if info != 0:
+        full = np.triu(kkt) + np.triu(kkt, 1).T
+        return np.linalg.lstsq(full, rhs, rcond=None)[0]
+    return sol

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
+from scipy.linalg.lapack import dposv as _posv
 
 from parallel_lqr.description import (
     LoopClosureSpec,
@@ -323,7 +324,7 @@ class ParallelRobot:
             norm = float(np.linalg.norm(res))
             if norm < tol:
                 break
-            step = np.linalg.lstsq(self.constraint_jacobian(q), res, rcond=None)[0]
+            step = _min_norm_solve(self.constraint_jacobian(q), res)
             alpha = 1.0
             while True:
                 trial = q - alpha * step
@@ -348,7 +349,7 @@ class ParallelRobot:
         q, v = self.split(x)
         q = self.project_configuration(q)
         j = self.velocity_jacobian(q)
-        v = v - np.linalg.lstsq(j, j @ v, rcond=None)[0]
+        v = v - _min_norm_solve(j, j @ v)
         return np.concatenate([q, v])
 
     # ------------------------------------------------------------------- poses
@@ -641,3 +642,15 @@ def _build_model(description: RobotDescription, urdf_xml: str | None) -> pin.Mod
     if model.nv == 0:
         raise RobotDescriptionError(path, None, "the URDF has no movable joint")
     return model
+
+
+def _min_norm_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Minimum-norm solution of a x = b: a^T (a a^T)^-1 b, least squares if a a^T is singular."""
+    if a.shape[0] == 0:
+        return np.zeros(a.shape[1])
+    gram = a @ a.T
+    chol, y, info = _posv(gram, b, lower=0)
+    diag = np.abs(np.diag(chol))
+    if info != 0 or diag.min() < RANK_TOL * diag.max():  # cond(a) above ~1/RANK_TOL
+        return np.linalg.lstsq(a, b, rcond=None)[0]
+    return a.T @ y
