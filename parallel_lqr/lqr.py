@@ -22,6 +22,7 @@ import scipy.linalg
 from scipy.integrate import solve_ivp
 
 from parallel_lqr.errors import ControllerError, NotStabilizableError
+from parallel_lqr.robot import RANK_TOL
 from parallel_lqr.tangent import tangent_basis
 
 if TYPE_CHECKING:
@@ -389,37 +390,35 @@ class TrajectoryLQRResult:
 def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """Tangent bases U(t_k) continuous in time, and U_dot(t_k) from Eq. (33).
 
-    At each knot the null space of F_x is rotated onto the previous basis
-    (orthogonal Procrustes: the polar factor of N_k^T U_{k-1}), so U^T U = I
-    and F_x U = 0 hold to machine precision and U has no jumps.  U_dot =
-    -F_x^+ F_x_dot U with F_x_dot the derivative of F_x along the reference
-    velocity, evaluated by central differences of F_x along x_dot.
+    At each knot the null space of F_x (from its SVD) is rotated onto the
+    previous basis (orthogonal Procrustes: the polar factor of N_k^T U_{k-1}),
+    so U^T U = I and F_x U = 0 hold to machine precision and U has no jumps.
+    U_dot = -F_x^+ F_x_dot U, with F_x^+ from the same SVD and F_x_dot by
+    central differences of F_x between neighbouring knots (one-sided at the
+    ends), which the dense knots of a planned reference make accurate.
     """
-    n_knots = reference.times.size
+    times = reference.times
+    n_knots = times.size
     nx, d = robot.nx, robot.state_dim
+    f_all = np.array([robot.state_constraint_jacobian(x) for x in reference.states])
+    f_dot = np.gradient(f_all, times, axis=0)
     u_all = np.empty((n_knots, nx, d))
     ud_all = np.empty((n_knots, nx, d))
     prev = None
     for k in range(n_knots):
-        x, u = reference.states[k], reference.actions[k]
-        f_x = robot.state_constraint_jacobian(x)
-        basis = tangent_basis(f_x)
-        if basis.shape[1] != d:
+        left, sv, vt = np.linalg.svd(f_all[k])
+        rank = int(np.sum(sv > RANK_TOL * max(1.0, sv[0])))
+        if nx - rank != d:
             raise ControllerError(
-                f"F_x loses rank at t = {reference.times[k]:.4g} s (tangent space of dimension "
-                f"{basis.shape[1]}, expected {d}): the reference leaves the regular part "
-                "of the manifold"
+                f"F_x loses rank at t = {times[k]:.4g} s (tangent space of dimension "
+                f"{nx - rank}, expected {d}): the reference leaves the regular part of the manifold"
             )
+        basis = vt[rank:].T
         if prev is not None:
             w_left, _, w_right = np.linalg.svd(basis.T @ prev)
             basis = basis @ (w_left @ w_right)
-        xdot = robot.dynamics.g(x, u)
-        h = 1e-6 / max(1.0, float(np.linalg.norm(xdot)))
-        f_dot = (
-            robot.state_constraint_jacobian(x + h * xdot)
-            - robot.state_constraint_jacobian(x - h * xdot)
-        ) / (2 * h)
-        ud_all[k] = -np.linalg.pinv(f_x) @ f_dot @ basis
+        pinv = (vt[:rank].T / sv[:rank]) @ left[:, :rank].T
+        ud_all[k] = -pinv @ f_dot[k] @ basis
         u_all[k] = prev = basis
     return u_all, ud_all
 
