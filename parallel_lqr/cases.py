@@ -192,3 +192,178 @@ def _with_seed(options: HoldOptions, seed: int) -> HoldOptions:
     from dataclasses import replace
 
     return replace(options, seed=seed)
+
+
+# ------------------------------------------------------------------ case B
+TRACK_TOL = 1e-2
+"""Final joint error [rad] below which a tracking run counts as tracked."""
+
+
+@dataclass(frozen=True)
+class TrackOptions:
+    """Settings of test case B (paper Section VI-B); the defaults reproduce it.
+
+    Attributes
+    ----------
+    seed:
+        Seed of the push magnitudes.
+    max_force:
+        Push magnitudes ~ U(-max_force, max_force) [N], horizontal at the end effector.
+    width:
+        Push duration [s].
+    rate:
+        Controller rate [Hz].
+    effort_limit:
+        Saturate at the URDF effort limits.
+    """
+
+    seed: int = 0
+    max_force: float = 10.0
+    width: float = 0.1
+    rate: float = 1000.0
+    effort_limit: bool = True
+
+
+def tracking_disturbances(
+    duration: float, crossings: Sequence[float], options: TrackOptions = TrackOptions()
+) -> list[Disturbance]:
+    """Case B's pushes: at a quarter and at half of the run, and one ending 50 ms
+    before the second singularity crossing (the paper's hardest moment)."""
+    rng = np.random.default_rng(options.seed)
+    starts = [0.25 * duration, 0.5 * duration]
+    if len(crossings) >= 2:
+        starts.append(crossings[1] - 0.05 - options.width)
+    starts = sorted(s for s in starts if 0 <= s and s + options.width < duration)
+    out = []
+    for start in starts:
+        magnitude = rng.uniform(-options.max_force, options.max_force)
+        out.append(Disturbance(float(start), options.width, (float(magnitude), 0.0, 0.0)))
+    return out
+
+
+def track_reference(
+    robot: ParallelRobot,
+    reference: Any,
+    controller: str = "lqr",
+    options: TrackOptions = TrackOptions(),
+    *,
+    lqr: Any = None,
+    progress: bool = False,
+) -> tuple[SimulationResult, dict[str, Any]]:
+    """Run test case B: track ``reference`` with the trajectory LQR or computed torque."""
+    from parallel_lqr.lqr import TrajectoryLQR
+    from parallel_lqr.planning import singularity_crossings
+
+    crossings = singularity_crossings(robot, reference)
+    pushes = tracking_disturbances(reference.duration, crossings, options)
+    if controller == "lqr":
+        ctrl: Any = lqr if lqr is not None else TrajectoryLQR(robot, reference)
+    elif controller == "ct":
+        ctrl = ComputedTorque(robot, reference)
+    else:
+        raise ValueError(f"controller must be 'lqr' or 'ct', got {controller!r}")
+    res = simulate(
+        robot,
+        ctrl,
+        reference.states[0],
+        reference.duration,
+        rate=options.rate,
+        disturbances=pushes,
+        effort_limit=options.effort_limit,
+        progress=progress,
+        raise_on_divergence=False,
+    )
+    ref_q = np.array([reference.at(t)[0][: robot.nq] for t in res.times])
+    err = np.abs(res.states[:, : robot.nq] - ref_q).max(axis=1)
+    report = {
+        "tracked": res.diverged_at is None
+        and bool(err[-1] < TRACK_TOL)
+        and res.times[-1] >= reference.duration - 1e-9,
+        "max_error": float(err.max()),
+        "final_error": float(err[-1]),
+        "max_action": float(np.abs(res.actions).max()),
+        "max_commanded_action": float(np.abs(res.commanded).max()),
+        "saturated": res.saturated,
+        "singularity_crossings": [float(t) for t in crossings],
+        "diverged_at": res.diverged_at,
+        "disturbances": [[d.start, d.duration, d.force[0]] for d in pushes],
+        "controller": controller,
+        "rate": options.rate,
+    }
+    return res, report
+
+
+def track_run(
+    robot: ParallelRobot,
+    reference: Any,
+    controllers: Sequence[str],
+    options: TrackOptions,
+    out: Path,
+    *,
+    html: str | Path | None = None,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """Case B with each controller: Fig. 7-style plot, records, optional HTML; the JSON summary."""
+    import json
+
+    from parallel_lqr.plotting import plot_tracking, save_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    results, summary = {}, {}
+    for name in controllers:
+        res, report = track_reference(robot, reference, name, options, progress=progress)
+        files = [res.save(out / f"track_{name}.npz"), res.save(out / f"track_{name}.csv")]
+        if html is not None:
+            from parallel_lqr.viewer import write_animation
+
+            path = Path(html)
+            if name != controllers[0]:  # the first controller gets the name asked for
+                path = path.with_name(f"{path.stem}_{name}{path.suffix}")
+            files.append(write_animation(robot, res.times, res.states, path, forces=res.forces))
+        report["files"] = [str(f) for f in files]
+        results[f"{name.upper()} ({'tracked' if report['tracked'] else 'lost'})"] = res
+        summary[name] = report
+    crossings = summary[controllers[0]]["singularity_crossings"]
+    fig = plot_tracking(results, reference.times, reference.states, crossings)
+    figures = save_figure(fig, out / "track")
+    summary["figures"] = [str(f) for f in figures]
+    (out / "track.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def _track_trial(args: tuple[str, Any, str, TrackOptions]) -> dict[str, Any]:
+    robot_path, reference, controller, options = args
+    _, report = track_reference(load_robot(robot_path), reference, controller, options)
+    return {"tracked": report["tracked"], "max_error": report["max_error"], "seed": options.seed}
+
+
+def track_campaign(
+    robot: ParallelRobot,
+    reference: Any,
+    controllers: Sequence[str],
+    options: TrackOptions,
+    trials: int,
+    *,
+    workers: int | None = None,
+) -> dict[str, Any]:
+    """Case B over ``trials`` seeded push sequences: success rate of each controller."""
+    from dataclasses import replace
+
+    jobs = [
+        (str(robot.description.path), reference, name, replace(options, seed=options.seed + i))
+        for name in controllers
+        for i in range(trials)
+    ]
+    workers = workers or os.cpu_count() or 1
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        rows = list(pool.map(_track_trial, jobs))
+    summary: dict[str, Any] = {}
+    for k, name in enumerate(controllers):
+        mine = rows[k * trials : (k + 1) * trials]
+        summary[name] = {
+            "trials": trials,
+            "success_rate": float(np.mean([r["tracked"] for r in mine])),
+            "median_max_error": float(np.median([r["max_error"] for r in mine])),
+            "failed_seeds": [r["seed"] for r in mine if not r["tracked"]],
+        }
+    return summary

@@ -66,7 +66,44 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-effort-limit", action="store_true", help="do not saturate")
     p.add_argument("--out", default="parallel-lqr-stabilize", help="output folder")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--html", help="also write a standalone HTML animation of the run")
     p.set_defaults(func=_cmd_stabilize)
+
+    p = sub.add_parser(
+        "track",
+        help="test case B: track a reference trajectory under pushes",
+        description="Track a reference with the trajectory LQR and/or computed torque under "
+        "pushes at the end effector; defaults reproduce the paper's case B on the five-bar.",
+    )
+    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("--trajectory", help="reference (.npz or .csv); default: the robot's throw.npz")
+    p.add_argument("--controller", choices=["lqr", "ct", "both"], default="both")
+    p.add_argument("--seed", type=int, default=0, help="seed of the push magnitudes (0)")
+    p.add_argument("--disturbance-max", type=float, default=10.0, help="|push| <= F N (10)")
+    p.add_argument("--rate", type=float, default=1000.0, help="controller rate [Hz] (1000)")
+    p.add_argument("--trials", type=int, default=0, help="campaign over N seeds")
+    p.add_argument("--no-effort-limit", action="store_true", help="do not saturate")
+    p.add_argument("--out", default="parallel-lqr-track", help="output folder")
+    p.add_argument("--html", help="also write a standalone HTML animation (LQR run)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_track)
+
+    p = sub.add_parser("view", help="show a robot, a run or a trajectory in the browser")
+    p.add_argument("robot", help="robot description YAML file")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--pose", help="named pose to show")
+    group.add_argument("--run", help="simulation record (.npz) to play")
+    group.add_argument("--trajectory", help="trajectory (.npz/.csv) to play")
+    p.add_argument("--html", help="write a standalone HTML file instead of serving")
+    p.add_argument("--exit-after", type=float, default=None, help="stop serving after S seconds")
+    p.set_defaults(func=_cmd_view)
+
+    p = sub.add_parser(
+        "demo", help="the paper's two test cases on the five-bar, figures and animations"
+    )
+    p.add_argument("--out", default="parallel-lqr-demo", help="output folder")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_cmd_demo)
     return parser
 
 
@@ -129,6 +166,12 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
         files = save_figure(plot_errors(res, x_ref, title=title), out / f"hold_{name}")
         files.append(res.save(out / f"hold_{name}.npz"))
         files.append(res.save(out / f"hold_{name}.csv"))
+        if args.html and name == controllers[0]:
+            from parallel_lqr.viewer import write_animation
+
+            files.append(
+                write_animation(robot, res.times, res.states, args.html, forces=res.forces)
+            )
         report["files"] = [str(f) for f in files]
         reports[name] = report
     summary = dict(reports[controllers[0]])
@@ -150,6 +193,117 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
                     f"final {rep['final_error']:.2g} rad, max action {rep['max_action']:.4g} N m"
                 )
         print(f"wrote {out}/")
+    return 0
+
+
+def _cmd_track(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from parallel_lqr.cases import TrackOptions, track_campaign, track_run
+    from parallel_lqr.robot import load_robot
+
+    robot = load_robot(args.robot)
+    reference = _reference(robot, args.trajectory)
+    options = TrackOptions(
+        seed=args.seed,
+        max_force=args.disturbance_max,
+        rate=args.rate,
+        effort_limit=not args.no_effort_limit,
+    )
+    controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
+    if args.trials:
+        summary = track_campaign(robot, reference, controllers, options, args.trials)
+    else:
+        summary = track_run(
+            robot,
+            reference,
+            controllers,
+            options,
+            Path(args.out),
+            html=args.html,
+            progress=not args.json,
+        )
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for name in controllers:
+            rep = summary[name]
+            if args.trials:
+                print(f"{name}: success rate {rep['success_rate']:.1%} over {rep['trials']} seeds")
+            else:
+                print(
+                    f"{name}: tracked={rep['tracked']} max error {rep['max_error']:.3g} rad, "
+                    f"final {rep['final_error']:.2g} rad, max action {rep['max_action']:.4g} N m, "
+                    f"diverged at {rep['diverged_at']}"
+                )
+        if not args.trials:
+            print(f"singularity crossings at {summary[controllers[0]]['singularity_crossings']} s")
+            print(f"wrote {args.out}/")
+    return 0
+
+
+def _reference(robot: Any, path: str | None) -> Any:
+    from pathlib import Path
+
+    from parallel_lqr.errors import TrajectoryError
+    from parallel_lqr.trajectory import Trajectory
+
+    if path is None:
+        default = robot.description.path.parent / "throw.npz"
+        if not default.is_file():
+            raise TrajectoryError(
+                f"no --trajectory given and {default} does not exist; make one with "
+                "'parallel-lqr plan'"
+            )
+        path = str(default)
+    reference = Trajectory.load(Path(path), nx=robot.nx)
+    if reference.nx != robot.nx or reference.nu != robot.nu:
+        raise TrajectoryError(
+            f"{path}: the trajectory has {reference.nx} states and {reference.nu} actions, "
+            f"{robot.name} needs {robot.nx} and {robot.nu}"
+        )
+    return reference
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    import time
+
+    from parallel_lqr.robot import load_robot
+    from parallel_lqr.simulation import SimulationResult
+    from parallel_lqr.viewer import animate_states, robot_viewer
+
+    robot = load_robot(args.robot)
+    viewer = robot_viewer(robot, server=args.html is None)
+    try:
+        if args.run:
+            res = SimulationResult.load(args.run)
+            animate_states(viewer, robot, res.times, res.states, forces=res.forces)
+        elif args.trajectory:
+            ref = _reference(robot, args.trajectory)
+            animate_states(viewer, robot, ref.times, ref.states)
+        else:
+            q = robot.pose(args.pose)
+            viewer.display(q, robot.singularity_measure(q))
+        if args.html:
+            print(f"wrote {viewer.save_html(args.html)}")
+            return 0
+        print(f"meshcat viewer at {viewer.url()}  (Ctrl-C to stop)", flush=True)
+        deadline = None if args.exit_after is None else time.monotonic() + args.exit_after
+        while deadline is None or time.monotonic() < deadline:
+            time.sleep(0.2)
+    finally:
+        viewer.close()
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from parallel_lqr.demo import run_demo
+
+    summary = run_demo(Path(args.out), progress=not args.json)
+    if args.json:
+        print(json.dumps(summary))
     return 0
 
 

@@ -44,7 +44,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import meshcat
 import meshcat.geometry as mg
@@ -58,6 +58,9 @@ from pinocchio.visualize import MeshcatVisualizer
 from yourdfpy import filename_handler_magic
 
 from parallel_lqr.errors import ViewerError
+
+if TYPE_CHECKING:
+    from parallel_lqr.robot import ParallelRobot
 
 __all__ = ["RobotViewer", "load_visual_model"]
 
@@ -875,3 +878,56 @@ class RobotViewer:
             vis["force/shaft"].set_property("scale", "vector3", [1.0, shaft, 1.0])
             vis["force/head"].set_property("position", "vector3", [0.0, shaft + head / 2.0, 0.0])
             vis["force/head"].set_property("scale", "vector3", [k, k, k])
+
+
+# ---------------------------------------------------------------- for robots
+
+
+def robot_viewer(robot: ParallelRobot, *, server: bool = False) -> RobotViewer:
+    """A :class:`RobotViewer` for a loaded robot: its URDF visuals, closures and end effector."""
+    visual = load_visual_model(robot.description.urdf, robot.model)
+    closures = [(c.frame_a, c.frame_b) for c in robot.closures]
+    return RobotViewer(robot.model, visual, closures, robot.end_effector, server=server)
+
+
+def animate_states(
+    viewer: RobotViewer,
+    robot: ParallelRobot,
+    times: ArrayLike,
+    states: ArrayLike,
+    *,
+    forces: ArrayLike | None = None,
+    fps: float = 30.0,
+) -> None:
+    """Animate a run or a trajectory at ``fps`` frames per second of its own samples.
+
+    Samples are picked (not interpolated), so every frame is an exact state of
+    the record; links are coloured by the forward-singularity measure.
+    """
+    t = np.asarray(times, dtype=float)
+    x = np.asarray(states, dtype=float)
+    grid = np.arange(t[0], t[-1], 1.0 / fps)
+    idx = np.unique(np.append(np.searchsorted(t, grid), t.size - 1))
+    idx = idx[idx < t.size]
+    qs = x[idx, : robot.nq]
+    singular = np.array([robot.singularity_measure(q) for q in qs])
+    f = None if forces is None else np.asarray(forces, dtype=float)[idx]
+    viewer.animate(t[idx], qs, forces=f, singularity=np.minimum(singular, 1e3))
+
+
+def write_animation(
+    robot: ParallelRobot,
+    times: ArrayLike,
+    states: ArrayLike,
+    path: str | Path,
+    *,
+    forces: ArrayLike | None = None,
+    fps: float = 30.0,
+) -> Path:
+    """Standalone HTML animation (no server, no network) of a run or a trajectory."""
+    viewer = robot_viewer(robot, server=False)
+    try:
+        animate_states(viewer, robot, times, states, forces=forces, fps=fps)
+        return viewer.save_html(path)
+    finally:
+        viewer.close()

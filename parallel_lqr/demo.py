@@ -1,0 +1,114 @@
+"""``parallel-lqr demo``: the paper's two test cases on the five-bar, end to end.
+
+Case A (Section VI-A): hold the load at the singular ``upright`` pose under ten
+random pushes, LQR and computed torque.  Case B (Section VI-B): track the
+stored singularity-crossing throw under pushes, LQR and computed torque.
+Writes figures (PNG + SVG), standalone HTML animations, the run records and
+``summary.json`` into one folder.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from parallel_lqr.cases import HoldOptions, TrackOptions, hold_pose, track_run
+from parallel_lqr.errors import RobotDescriptionError
+from parallel_lqr.plotting import plot_errors, save_figure
+from parallel_lqr.robot import load_robot
+from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.viewer import write_animation
+
+
+def five_bar_path() -> Path:
+    """The five-bar description: ./robots/five_bar, else the one beside the package."""
+    candidates = [
+        Path.cwd() / "robots" / "five_bar" / "five_bar.yaml",
+        Path(__file__).resolve().parents[1] / "robots" / "five_bar" / "five_bar.yaml",
+    ]
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise RobotDescriptionError(
+        candidates[-1],
+        None,
+        "the five-bar description was not found; run the demo from the repository root",
+    )
+
+
+def run_demo(out: Path, *, progress: bool = True) -> dict[str, Any]:
+    """Run both test cases and write everything into ``out``; returns the summary."""
+    from tqdm import tqdm
+
+    out.mkdir(parents=True, exist_ok=True)
+    robot = load_robot(five_bar_path())
+    throw = robot.description.path.parent / "throw.npz"
+    steps = ["case A: LQR", "case A: computed torque", "case B: LQR and computed torque"]
+    summary: dict[str, Any] = {"robot": robot.name, "output": str(out.resolve())}
+    bar = tqdm(total=len(steps), disable=not progress, unit="step", desc="demo")
+
+    for name, label in (("lqr", steps[0]), ("ct", steps[1])):
+        bar.set_postfix_str(label)
+        res, report = hold_pose(robot, HoldOptions(controller=name))
+        x_ref = robot.equilibrium(report["pose"]).x
+        title = f"Case A: {name.upper()} holding the load at '{report['pose']}' (grey: pushes)"
+        files = save_figure(plot_errors(res, x_ref, title=title), out / f"case_a_{name}")
+        files.append(res.save(out / f"case_a_{name}.npz"))
+        files.append(
+            write_animation(
+                robot, res.times, res.states, out / f"case_a_{name}.html", forces=res.forces
+            )
+        )
+        report["files"] = [str(f) for f in files]
+        summary[f"case_a_{name}"] = report
+        bar.update(1)
+
+    bar.set_postfix_str(steps[2])
+    if throw.is_file():
+        reference = Trajectory.load(throw)
+        summary["case_b"] = track_run(
+            robot,
+            reference,
+            ["lqr", "ct"],
+            TrackOptions(),
+            out / "case_b",
+            html=out / "case_b.html",
+        )
+    else:
+        summary["case_b"] = {"missing": f"{throw} not found: case B needs the stored throw"}
+    bar.update(1)
+    bar.close()
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if progress:
+        print(table(summary))
+    return summary
+
+
+def table(summary: dict[str, Any]) -> str:
+    """The short results table the demo prints."""
+    rows = [("case", "controller", "result", "max error [rad]", "max torque [N m]")]
+    for name in ("lqr", "ct"):
+        rep = summary.get(f"case_a_{name}")
+        if rep:
+            result = "recovered" if rep["recovered"] else "lost"
+            rows.append(("A", name.upper(), result, f"{rep['max_error']:.3g}", _torque(rep)))
+    case_b = summary.get("case_b", {})
+    if "missing" in case_b:
+        rows.append(("B", "-", "not run: " + case_b["missing"], "", ""))
+    for name in ("lqr", "ct"):
+        rep = case_b.get(name)
+        if rep:
+            result = "tracked" if rep["tracked"] else "lost"
+            rows.append(("B", name.upper(), result, f"{rep['max_error']:.3g}", _torque(rep)))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines) + f"\nwrote {summary['output']}"
+
+
+def _torque(rep: dict[str, Any]) -> str:
+    text = f"{rep['max_action']:.4g}"
+    if rep.get("saturated"):
+        text += f" (saturated; asked {rep['max_commanded_action']:.3g})"
+    return text
