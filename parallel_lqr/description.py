@@ -27,10 +27,10 @@ ClosureType = Literal["point", "frame"]
 
 NATIVE_KEYS = {
     "name": "robot name (string)",
-    "urdf": "path of the URDF file, relative to the YAML file",
+    "urdf": "path of the URDF file, relative to the YAML file, or package://NAME/...",
     "gravity": "gravity vector [gx, gy, gz] in m/s^2",
     "actuated": "list of actuated URDF joint names",
-    "loop_closures": "list of loop closures",
+    "loop_closures": "list of loop closures (empty for a serial robot)",
     "poses": "mapping of pose name to {joint: value}",
     "end_effector": "frame where disturbances act and whose path is drawn",
     "weights": "default LQR weights {k_q, k_v, k_u}",
@@ -239,7 +239,9 @@ def _common(
         raise RobotDescriptionError(
             path, "urdf", f"expected a file path relative to the YAML file, got {urdf_raw!r}"
         )
-    urdf = (path.parent / urdf_raw).resolve()
+    urdf = resolve_package_path(urdf_raw) if urdf_raw.startswith("package://") else None
+    if urdf is None:
+        urdf = (path.parent / urdf_raw).resolve()
     if not urdf.is_file():
         raise RobotDescriptionError(path, "urdf", f"URDF file not found: {urdf}")
     gravity = _vector(path, "gravity", data.get("gravity", [0.0, 0.0, -9.81]), 3)
@@ -283,6 +285,30 @@ def _common(
         weights=weights,
         dialect=dialect,
     )
+
+
+def package_share_dirs() -> list[Path]:
+    """Folders searched for ``package://NAME/...``: ROS_PACKAGE_PATH, then the
+    ``cmeel.prefix/share`` folders of installed wheels (example-robot-data)."""
+    import os
+    import sys
+
+    dirs = [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    for entry in sys.path:
+        share = Path(entry) / "cmeel.prefix" / "share"
+        if share.is_dir() and share not in dirs:
+            dirs.append(share)
+    return dirs
+
+
+def resolve_package_path(uri: str) -> Path | None:
+    """File behind a ``package://NAME/rest`` URI, or None when no package folder has it."""
+    rest = uri[len("package://") :]
+    for base in package_share_dirs():
+        candidate = base / rest
+        if candidate.is_file():
+            return candidate.resolve()
+    return None
 
 
 def _parse_closure(path: Path, key: str, item: Any, index: int) -> LoopClosureSpec:

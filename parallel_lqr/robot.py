@@ -579,13 +579,41 @@ class ParallelRobot:
         return closures
 
     def _select_rows(self) -> tuple[np.ndarray, int]:
-        """Independent constraint rows: SVD rank over random configurations, pivoted QR."""
+        """Independent constraint rows: SVD rank on the manifold, then pivoted QR.
+
+        The rank that matters is the one on assembled configurations (off the
+        manifold Phi_q can have more independent rows), so the samples are the
+        description's poses and random configurations, projected with every
+        row; random unassembled configurations are the fallback when nothing
+        assembles.
+        """
         if not self.closures:
             return np.zeros(0, dtype=int), 0
+        self.rows = np.arange(self.n_constraints)
         rng = np.random.default_rng(0)
+        guesses = [self.configuration(p.joints) for p in self.description.poses.values()]
+        guesses += [self._random_configuration(rng) for _ in range(4)]
+        samples = []
+        for guess in guesses:
+            try:
+                q = self.project_configuration(guess, max_iter=50)
+            except (AssemblyError, DynamicsError):
+                continue
+            samples.append(q)
+            # a few assembled neighbours, to see the generic rank near this one
+            for _ in range(2):
+                try:
+                    samples.append(
+                        self.project_configuration(
+                            q + 0.05 * rng.standard_normal(self.nq), max_iter=50
+                        )
+                    )
+                except AssemblyError:
+                    pass
+        if not samples:
+            samples = [self._random_configuration(rng) for _ in range(6)]
         best_rank, best_jac = -1, None
-        for _ in range(6):
-            q = self._random_configuration(rng)
+        for q in samples:
             self._kinematics(q)
             jac = self._phi_q_full()
             sv = np.linalg.svd(jac, compute_uv=False)

@@ -11,6 +11,7 @@ name: cassie_leg
 urdf: cassie_leg.urdf
 gravity: [0.0, 0.0, -9.81]
 # Hip abduction, hip rotation, hip flexion, knee motor, toe motor.
+end_effector: left-foot
 actuated: [left-roll-op, left-yaw-op, left-pitch-op, left-knee-op, left-foot-op]
 loop_closures:
   - name: left-pitch-rod-joint

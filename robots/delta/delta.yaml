@@ -15,6 +15,7 @@
 name: delta
 urdf: delta.urdf
 gravity: [0.0, 0.0, -9.81]
+end_effector: load
 actuated: [leg1_motor, leg2_motor, leg3_motor]
 loop_closures:
   - name: leg1_ball

@@ -4,6 +4,7 @@
 name: four_bar
 urdf: four_bar.urdf
 gravity: [0.0, -9.81, 0.0]
+end_effector: load
 actuated: [crank]
 loop_closures:
   - name: coupler_rocker_pin

@@ -6,6 +6,7 @@
 name: rrr_3
 urdf: rrr_3.urdf
 gravity: [0.0, -9.81, 0.0]
+end_effector: load
 actuated: [leg1_base, leg2_base, leg3_base]
 loop_closures:
   - name: leg2_platform
