@@ -591,7 +591,10 @@ class ParallelRobot:
             return np.zeros(0, dtype=int), 0
         self.rows = np.arange(self.n_constraints)
         rng = np.random.default_rng(0)
-        guesses = [self.configuration(p.joints) for p in self.description.poses.values()]
+        guesses = []
+        for pose in self.description.poses.values():
+            if set(pose.joints) <= set(self.joint_names):  # bad names are reported by pose()
+                guesses.append(self.configuration(pose.joints))
         guesses += [self._random_configuration(rng) for _ in range(4)]
         samples = []
         for guess in guesses:
