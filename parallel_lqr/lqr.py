@@ -19,7 +19,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
-from scipy.integrate import solve_ivp
 
 from parallel_lqr.errors import ControllerError, NotStabilizableError
 from parallel_lqr.robot import RANK_TOL
@@ -439,9 +438,10 @@ class TrajectoryLQR:
         Default: the fixed-point solution at the final state when that state
         is a stabilizable equilibrium, else Q~(tf).
 
-    The differential Riccati equation (14) is integrated backwards with
-    scipy's Radau method (stiff-safe), A~(t), B~(t) linear between knots; S
-    is checked to stay symmetric positive semi-definite.
+    The differential Riccati equation (14) is integrated backwards exactly
+    over each knot interval (coefficients frozen at its midpoint; see
+    :func:`_riccati_backward`), which is stable however stiff; S is checked to
+    stay symmetric positive semi-definite.
     """
 
     def __init__(
@@ -531,44 +531,37 @@ def _riccati_backward(
     r: np.ndarray,
     s_final: np.ndarray,
 ) -> np.ndarray:
-    """Integrate -S_dot = S A + A^T S - S B R^-1 B^T S + Q from tf back to t0 (Eq. 14)."""
+    """Integrate -S_dot = S A + A^T S - S B R^-1 B^T S + Q from tf back to t0 (Eq. 14).
+
+    Over each knot interval the coefficients are frozen at the interval's
+    midpoint and the equation is solved exactly through its Hamiltonian
+    H = [[A, -B R^-1 B^T], [-Q, -A^T]]: [X; Y](t_k) = expm(-H dt) [I; S_k+1],
+    S_k = Y X^-1 (Davison-Maki on one interval).  This is second-order accurate
+    in the knot spacing and, being exact for each frozen interval, stable for
+    any stiffness (fast modes do not force small steps, unlike an explicit
+    integrator); S is re-symmetrised after every interval.
+    """
     d = a_all.shape[1]
     r_inv = np.linalg.inv(r)
-    t0 = times[0]
-    dt_knot = np.diff(times)
-    uniform = bool(np.allclose(dt_knot, dt_knot[0]))
-
-    def interp(arr: np.ndarray, t: float) -> np.ndarray:
-        if t <= times[0]:
-            return arr[0]
-        if t >= times[-1]:
-            return arr[-1]
-        if uniform:
-            k = min(int((t - t0) / dt_knot[0]), times.size - 2)
-        else:
-            k = int(np.searchsorted(times, t, side="right")) - 1
-        w = (t - times[k]) / (times[k + 1] - times[k])
-        return arr[k] + w * (arr[k + 1] - arr[k])
-
-    def rhs(tau: float, s_flat: np.ndarray) -> np.ndarray:
-        t = times[-1] - tau  # integrate in reversed time tau = tf - t
-        s = s_flat.reshape(d, d)
-        a, b, q = interp(a_all, t), interp(b_all, t), interp(q_all, t)
-        sb = s @ b
-        ds = s @ a + a.T @ s - sb @ r_inv @ sb.T + q
-        return (0.5 * (ds + ds.T)).ravel()
-
-    span = times[-1] - times[0]
-    sol = solve_ivp(
-        rhs,
-        (0.0, span),
-        s_final.ravel(),
-        method="Radau",
-        t_eval=(times[-1] - times[::-1]),
-        rtol=1e-8,
-        atol=1e-10,
-    )
-    if not sol.success:
-        raise ControllerError(f"the Riccati integration failed: {sol.message}")
-    s_rev = sol.y.T.reshape(-1, d, d)[::-1]
-    return 0.5 * (s_rev + np.transpose(s_rev, (0, 2, 1)))
+    n_knots = times.size
+    s_all = np.empty((n_knots, d, d))
+    s_all[-1] = s = 0.5 * (s_final + s_final.T)
+    ham = np.empty((2 * d, 2 * d))
+    for k in range(n_knots - 2, -1, -1):
+        dt = times[k + 1] - times[k]
+        a = 0.5 * (a_all[k] + a_all[k + 1])
+        b = 0.5 * (b_all[k] + b_all[k + 1])
+        q = 0.5 * (q_all[k] + q_all[k + 1])
+        ham[:d, :d] = a
+        ham[:d, d:] = -b @ r_inv @ b.T
+        ham[d:, :d] = -q
+        ham[d:, d:] = -a.T
+        phi = scipy.linalg.expm(-dt * ham)
+        x = phi[:d, :d] + phi[:d, d:] @ s
+        y = phi[d:, :d] + phi[d:, d:] @ s
+        s = np.linalg.solve(x.T, y.T).T
+        s = 0.5 * (s + s.T)
+        if not np.all(np.isfinite(s)):
+            raise ControllerError(f"the Riccati solution is not finite at t = {times[k]:.4g} s")
+        s_all[k] = s
+    return s_all
