@@ -48,6 +48,8 @@ class HoldOptions:
         ``"lqr"`` (tangent-space fixed-point LQR) or ``"ct"`` (computed torque).
     effort_limit:
         Saturate at the URDF effort limits.
+    limit_factor:
+        If set, saturate instead at this multiple of the holding torque |u0|.
     mass_scale:
         Plant masses and inertias scaled by this (model error).
     noise:
@@ -65,6 +67,7 @@ class HoldOptions:
     rate: float = 1000.0
     controller: str = "lqr"
     effort_limit: bool = True
+    limit_factor: float | None = None
     mass_scale: float = 1.0
     noise: float = 0.0
     delay: int = 0
@@ -99,7 +102,11 @@ def hold_pose(
         options.duration,
         rate=options.rate,
         disturbances=pushes,
-        effort_limit=options.effort_limit,
+        effort_limit=(
+            options.limit_factor * np.abs(eq.u)
+            if options.limit_factor is not None
+            else options.effort_limit
+        ),
         noise=options.noise,
         delay=options.delay,
         plant=plant,
@@ -107,7 +114,14 @@ def hold_pose(
         progress=progress,
         raise_on_divergence=False,
     )
-    report = hold_report(robot, res, eq.x, pushes)
+    rest = eq.x
+    if plant is not None:
+        # with a model error the robot settles at an offset: recovery is judged
+        # against that rest state, found by the same closed loop without pushes
+        settle = simulate(robot, ctrl, eq.x, 5.0, rate=options.rate, plant=plant)
+        rest = settle.states[-1]
+    report = hold_report(robot, res, rest, pushes)
+    report["offset"] = float(np.abs(rest[: robot.nq] - eq.x[: robot.nq]).max())
     report.update(
         controller=options.controller,
         pose=pose,
