@@ -127,9 +127,8 @@ def main() -> None:
     print("5. computed torque", flush=True)
     results["ct"] = hold_campaign(ROBOT, replace(base, controller="ct"), max(small, seeds // 10))
     results["seconds"] = time.perf_counter() - start
-    results["machine"] = (
-        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-    )
+    cpu = platform.processor() or platform.machine()
+    results["machine"] = f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
     (args.out / "results.json").write_text(json.dumps(results, indent=2))
     print(json.dumps(results, indent=2))
 
