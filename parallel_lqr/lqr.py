@@ -466,6 +466,17 @@ class TrajectoryLQR:
             q_default if Q is None else Q, r_default if R is None else R, robot.nx, robot.nu
         )
         self.robot, self.reference = robot, reference
+        for k in (0, -1):  # a held equilibrium at either end must be stabilizable
+            x_k, u_k = reference.states[k], reference.actions[k]
+            if (
+                np.linalg.norm(x_k[robot.nq :]) < 1e-9
+                and np.linalg.norm(robot.dynamics.g(x_k, u_k)) < 1e-7
+            ):
+                a, b, _ = tangent_linearization(robot, x_k, u_k)
+                report = stabilizability(a, b)
+                if not report.stabilizable:
+                    where = f"trajectory LQR of {robot.name} (t = {reference.times[k]:g} s)"
+                    _raise_not_stabilizable(report, where, _preload_hint(robot, x_k, u_k))
         times = reference.times
         n_knots, d = times.size, robot.state_dim
         u_all, ud_all = continuous_basis(robot, reference)

@@ -101,3 +101,31 @@ def make_spatial_robot(tmp: Path, kind: str) -> Path:
 @pytest.fixture(scope="session", params=["anchored_frame", "moving_frame", "anchored_point"])
 def spatial_robot(request, tmp_path_factory) -> ParallelRobot:
     return load_robot(make_spatial_robot(tmp_path_factory.mktemp(request.param), request.param))
+
+
+def make_five_bar(tmp: Path, d: float, big: float, small: float, load: float) -> Path:
+    """A symmetric five-bar of other dimensions [m] and load [kg], with its upright pose
+    (distal links coincident above the elbows: a forward singularity that is an equilibrium)."""
+    text = (ROOT / "robots" / "five_bar" / "five_bar.urdf").read_text()
+    for old, new in (
+        ("0.3236", f"{d / 2}"),
+        ("1.14", f"{big}"),
+        ("0.57", f"{big / 2}"),
+        ("0.9 ", f"{small} "),
+        ("0.45", f"{small / 2}"),
+        ('<mass value="1.0"/>', f'<mass value="{load}"/>'),
+    ):
+        text = text.replace(old, new)
+    (tmp / "fb.urdf").write_text(text)
+    q1 = float(np.arctan2(np.sqrt(big**2 - d**2 / 4), d / 2))
+    desc = yaml.safe_load(FIVE_BAR.read_text())
+    desc["urdf"] = "fb.urdf"
+    desc["name"] = "five_bar_variant"
+    desc["loop_closures"][0]["offset_a"] = [small, 0.0, 0.0]
+    desc["loop_closures"][0]["offset_b"] = [small, 0.0, 0.0]
+    desc["poses"] = {
+        "upright": {"q1": q1, "q2": np.pi / 2 - q1, "q5": np.pi - q1, "q4": q1 - np.pi / 2}
+    }
+    path = tmp / "fb.yaml"
+    path.write_text(yaml.safe_dump(desc))
+    return path
