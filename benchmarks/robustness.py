@@ -103,10 +103,17 @@ def main() -> None:
     base = HoldOptions()
     start = time.perf_counter()
     results: dict = {"seeds": seeds}
+    dump = args.out / "results.json"
+
+    def save() -> None:  # after every section, so a long run leaves what it measured
+        dump.write_text(json.dumps(results, indent=2))
+
     print("1. paper protocol", flush=True)
     results["paper"] = hold_campaign(ROBOT, base, seeds, progress=True)
+    save()
     print("2. largest force recovered by every seed", flush=True)
     results["largest_force"] = largest_recovered_force(base, small)
+    save()
     print("3. model errors, noise, saturation, delay", flush=True)
     variants = {
         "mass +20%": replace(base, mass_scale=1.2),
@@ -118,18 +125,20 @@ def main() -> None:
     results["variants"] = {
         name: hold_campaign(ROBOT, o, max(small, seeds // 4)) for name, o in variants.items()
     }
+    save()
     print("4. preload study", flush=True)
     preloads = [0.0, 5.0, 10.0, 25.0, 50.0, 75.0, 100.45, 125.0, -50.0, -100.45]
     if args.quick:
         preloads = [0.0, 100.45]
     results["preload"] = preload_study(preloads)
     plot_preload(results["preload"], args.out / "preload.png")
+    save()
     print("5. computed torque", flush=True)
     results["ct"] = hold_campaign(ROBOT, replace(base, controller="ct"), max(small, seeds // 10))
     results["seconds"] = time.perf_counter() - start
     cpu = platform.processor() or platform.machine()
     results["machine"] = f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
-    (args.out / "results.json").write_text(json.dumps(results, indent=2))
+    save()
     print(json.dumps(results, indent=2))
 
 
