@@ -147,3 +147,39 @@ def test_bad_external_force_is_reported(five_bar):
         five_bar.dynamics.g(x, np.zeros(2), {"hand": np.zeros(3)})
     with pytest.raises(DynamicsError, match="expected 3 .* or 6"):
         five_bar.dynamics.g(x, np.zeros(2), {"end_effector": np.zeros(2)})
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_forward_dynamics_equals_pinocchio_constraint_dynamics(five_bar, spatial_robot, seed):
+    """Pinocchio's own proximal solver (mu > 0: the planar point closure has a zero row)
+    gives the same accelerations as the rank-aware KKT solve here."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(300 + seed)
+    for robot, _, _, spread in robots(five_bar, spatial_robot):
+        model = robot.model
+        data = model.createData()
+        models = []
+        for c in robot.closures:
+            fa, fb = model.frames[c.frame_a], model.frames[c.frame_b]
+            kind = pin.ContactType.CONTACT_3D if c.size == 3 else pin.ContactType.CONTACT_6D
+            models.append(
+                pin.RigidConstraintModel(
+                    kind,
+                    model,
+                    fa.parentJoint,
+                    fa.placement,
+                    fb.parentJoint,
+                    fb.placement,
+                    pin.ReferenceFrame.LOCAL,
+                )
+            )
+        datas = [cm.createData() for cm in models]
+        pin.initConstraintDynamics(model, data, models, datas)
+        x = random_state(robot, rng, spread)
+        u = 5 * rng.standard_normal(robot.nu)
+        q, v = x[: robot.nq], x[robot.nq :]
+        for mu in (1e-8, 1e-10):
+            settings = pin.ProximalSettings(1e-14, mu, 200)
+            a_pin = pin.constraintDynamics(model, data, q, v, robot.S @ u, models, datas, settings)
+            np.testing.assert_allclose(a_pin, robot.dynamics.forward(x, u).a, atol=1e-8)
