@@ -290,9 +290,11 @@ def track_reference(
     ref_q = np.array([reference.at(t)[0][: robot.nq] for t in res.times])
     err = np.abs(res.states[:, : robot.nq] - ref_q).max(axis=1)
     report = {
-        "tracked": res.diverged_at is None
-        and bool(err[-1] < TRACK_TOL)
-        and res.times[-1] >= reference.duration - 1e-9,
+        "tracked": bool(
+            res.diverged_at is None
+            and err[-1] < TRACK_TOL
+            and res.times[-1] >= reference.duration - 1e-9
+        ),
         "max_error": float(err.max()),
         "final_error": float(err[-1]),
         "max_action": float(np.abs(res.actions).max()),

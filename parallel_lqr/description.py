@@ -219,7 +219,7 @@ def _parse_gepetto(path: Path, data: Mapping[str, Any]) -> RobotDescription:
         closures.append(LoopClosureSpec(f"loop{i + 1}", mapped, pair[0], pair[1]))  # type: ignore[arg-type]
     data = dict(data)
     data.setdefault("urdf", "robot.urdf")
-    data.setdefault("name", path.parent.name)
+    data.setdefault("name", path.resolve().parent.name)
     return _common(path, data, tuple(closures), actuated_key="name_mot", dialect="gepetto")
 
 

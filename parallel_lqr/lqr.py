@@ -438,6 +438,8 @@ class TrajectoryLQR:
         Default: the fixed-point solution at the final state when that state
         is a stabilizable equilibrium, else Q~(tf).
 
+    Notes
+    -----
     The differential Riccati equation (14) is integrated backwards exactly
     over each knot interval (coefficients frozen at its midpoint; see
     :func:`_riccati_backward`), which is stable however stiff; S is checked to

@@ -1,0 +1,96 @@
+# Documentation of parallel_lqr. Build: mkdocs build --strict (writes site/).
+site_name: parallel_lqr
+site_description: Singularity-robust tangent-space LQR control of parallel robots, on Pinocchio
+strict: true
+hooks:
+  - docs/hooks/sphinx_roles.py
+exclude_docs: |
+  hooks/
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+theme:
+  name: material
+  features:
+    - content.code.copy
+    - navigation.sections
+    - navigation.top
+    - toc.follow
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - md_in_html
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.details
+  - pymdownx.highlight
+  - pymdownx.inlinehilite
+  - pymdownx.snippets:
+      # code blocks of the guide are cut from examples/ (paths from the repository root)
+      base_path: ["."]
+      check_paths: true
+      dedent_subsections: true
+  - pymdownx.superfences
+
+extra_css:
+  - stylesheets/extra.css
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: ["."]
+          options:
+            docstring_style: numpy
+            docstring_section_style: table
+            show_source: false
+            show_root_heading: false
+            show_root_toc_entry: false
+            members_order: source
+            filters: ["!^_"]
+            merge_init_into_class: true
+            show_signature_annotations: true
+            separate_signature: true
+            signature_crossrefs: true
+            show_symbol_type_heading: true
+            show_symbol_type_toc: true
+
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Define a new robot: guide-new-robot.md
+  - Description format: description-format.md
+  - Commands: commands.md
+  - Theory: theory.md
+  - Benchmarks: benchmarks.md
+  - Results: results.md
+  - API reference:
+      - Overview: api/index.md
+      - parallel_lqr.description: api/description.md
+      - parallel_lqr.robot: api/robot.md
+      - parallel_lqr.dynamics: api/dynamics.md
+      - parallel_lqr.tangent: api/tangent.md
+      - parallel_lqr.lqr: api/lqr.md
+      - parallel_lqr.trajectory: api/trajectory.md
+      - parallel_lqr.ct: api/ct.md
+      - parallel_lqr.simulation: api/simulation.md
+      - parallel_lqr.preload: api/preload.md
+      - parallel_lqr.planning: api/planning.md
+      - parallel_lqr.cases: api/cases.md
+      - parallel_lqr.plotting: api/plotting.md
+      - parallel_lqr.report: api/report.md
+      - parallel_lqr.viewer: api/viewer.md
+      - parallel_lqr.sdf: api/sdf.md
+      - parallel_lqr.errors: api/errors.md
+      - parallel_lqr.demo: api/demo.md
