@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import base64
 import io
+import os
 import re
 import shutil
 import tempfile
@@ -74,10 +75,12 @@ def five_bar() -> FiveBar:
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:
     if not CHROMIUM.exists() or not CHROMEDRIVER.exists():
-        pytest.skip(
-            f"needs {CHROMIUM} and {CHROMEDRIVER} "
-            "(Debian: apt-get install chromium chromium-driver)"
+        reason = (
+            f"needs {CHROMIUM} and {CHROMEDRIVER} (Debian: apt-get install chromium chromium-driver)"
         )
+        if os.environ.get("PARALLEL_LQR_REQUIRE_BROWSER"):  # CI: the browser tests must run
+            pytest.fail(reason)
+        pytest.skip(reason)
     webdriver = pytest.importorskip("selenium.webdriver", reason="needs selenium")
     from selenium.webdriver.chrome.options import Options
     from selenium.webdriver.chrome.service import Service
