@@ -228,14 +228,16 @@ class TrackOptions:
     rate:
         Controller rate [Hz].
     effort_limit:
-        Saturate at the URDF effort limits.
+        Saturate at the URDF effort limits.  Off by default, as in the paper,
+        whose computed-torque controller "produces unbounded torques" at the
+        singularity; the LQR never comes near the limits on this task.
     """
 
     seed: int = 0
     max_force: float = 10.0
     width: float = 0.1
     rate: float = 1000.0
-    effort_limit: bool = True
+    effort_limit: bool = False
 
 
 def tracking_disturbances(
@@ -347,9 +349,19 @@ def track_run(
     return summary
 
 
+_TRACK_CACHE: dict[tuple, tuple[ParallelRobot, Any]] = {}
+
+
 def _track_trial(args: tuple[str, Any, str, TrackOptions]) -> dict[str, Any]:
     robot_path, reference, controller, options = args
-    _, report = track_reference(load_robot(robot_path), reference, controller, options)
+    key = (robot_path, hash(reference.states.tobytes()))
+    if key not in _TRACK_CACHE:  # one robot and one gain schedule per worker process
+        from parallel_lqr.lqr import TrajectoryLQR
+
+        robot = load_robot(robot_path)
+        _TRACK_CACHE[key] = (robot, TrajectoryLQR(robot, reference))
+    robot, lqr = _TRACK_CACHE[key]
+    _, report = track_reference(robot, reference, controller, options, lqr=lqr)
     return {"tracked": report["tracked"], "max_error": report["max_error"], "seed": options.seed}
 
 

@@ -82,11 +82,22 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--disturbance-max", type=float, default=10.0, help="|push| <= F N (10)")
     p.add_argument("--rate", type=float, default=1000.0, help="controller rate [Hz] (1000)")
     p.add_argument("--trials", type=int, default=0, help="campaign over N seeds")
-    p.add_argument("--no-effort-limit", action="store_true", help="do not saturate")
+    p.add_argument("--effort-limit", action="store_true", help="saturate at the URDF effort limits")
     p.add_argument("--out", default="parallel-lqr-track", help="output folder")
     p.add_argument("--html", help="also write a standalone HTML animation (LQR run)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_track)
+
+    p = sub.add_parser(
+        "plan",
+        help="plan a dynamically feasible reference (single shooting on the forward dynamics)",
+    )
+    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("--task", choices=sorted(_TASKS), default="throw", help="task to plan (throw)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the initial perturbation")
+    p.add_argument("--out", required=True, help="trajectory file to write (.npz or .csv)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_plan)
 
     p = sub.add_parser("view", help="show a robot, a run or a trajectory in the browser")
     p.add_argument("robot", help="robot description YAML file")
@@ -208,7 +219,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
         seed=args.seed,
         max_force=args.disturbance_max,
         rate=args.rate,
-        effort_limit=not args.no_effort_limit,
+        effort_limit=args.effort_limit,
     )
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     if args.trials:
@@ -240,6 +251,44 @@ def _cmd_track(args: argparse.Namespace) -> int:
             print(f"singularity crossings at {summary[controllers[0]]['singularity_crossings']} s")
             print(f"wrote {args.out}/")
     return 0
+
+
+_TASKS = {"throw": "throw_task"}
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from parallel_lqr import planning
+    from parallel_lqr.robot import load_robot
+
+    robot = load_robot(args.robot)
+    problem = getattr(planning, _TASKS[args.task])(robot, seed=args.seed)
+    plan = problem.solve(robot, progress=not args.json)
+    path = plan.trajectory.save(args.out)
+    final = plan.trajectory.states[-1]
+    position, velocity = planning.frame_motion(robot, robot.end_effector, final)
+    summary = {
+        "task": args.task,
+        "success": bool(plan.success),
+        "file": str(path),
+        "duration": plan.trajectory.duration,
+        "singularity_crossings": [float(t) for t in plan.crossings],
+        "end_effector_final_position": np.asarray(position).tolist(),
+        "end_effector_final_speed": float(np.linalg.norm(velocity)),
+        "max_action": float(np.abs(plan.trajectory.actions).max()),
+        "goal_residuals": np.asarray(plan.goal_residuals).tolist(),
+        "wall_time": float(plan.wall_time),
+        "message": plan.message,
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(
+            f"{args.task}: success={summary['success']}, crossings at "
+            f"{[round(t, 4) for t in summary['singularity_crossings']]} s, final speed "
+            f"{summary['end_effector_final_speed']:.3g} m/s, max |u| {summary['max_action']:.4g} "
+            f"N m; wrote {path}"
+        )
+    return 0 if plan.success else 1
 
 
 def _reference(robot: Any, path: str | None) -> Any:

@@ -92,3 +92,52 @@ def test_stabilize_short_run_writes_plot_record_and_json(capsys, tmp_path):
     assert out["disturbances"][0][:2] == [1.5, 0.2]
     for name in ("hold_lqr.png", "hold_lqr.svg", "hold_lqr.npz", "hold_lqr.csv", "stabilize.json"):
         assert (tmp_path / name).stat().st_size > 0
+
+
+def test_track_json_lqr_tracks_ct_is_lost_at_the_first_crossing(capsys, tmp_path):
+    out = run_json(capsys, "track", str(FIVE_BAR), "--out", str(tmp_path), "--json")
+    lqr, ct = out["lqr"], out["ct"]
+    assert lqr["tracked"] is True and ct["tracked"] is False
+    crossings = lqr["singularity_crossings"]
+    assert len(crossings) >= 2 and crossings == ct["singularity_crossings"]
+    assert crossings[0] <= ct["diverged_at"] < crossings[1]  # CT is lost at the first crossing
+    assert ct["max_commanded_action"] > 1e5 and lqr["max_action"] < 150.0
+    assert lqr["final_error"] < 1e-2
+    for name in ("track.png", "track.svg", "track_lqr.npz", "track_ct.csv", "track.json"):
+        assert (tmp_path / name).stat().st_size > 0
+
+
+def test_plan_refuses_a_robot_the_task_is_not_for(tmp_path):
+    other = FIVE_BAR.parents[1] / "four_bar" / "four_bar.yaml"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "parallel_lqr",
+            "plan",
+            str(other),
+            "--out",
+            str(tmp_path / "t.npz"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2 and "throw_task needs the five-bar" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_track_with_a_missing_trajectory_exits_2(tmp_path):
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "parallel_lqr",
+            "track",
+            str(FIVE_BAR),
+            "--trajectory",
+            str(tmp_path / "none.npz"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2 and "none.npz: file not found" in proc.stderr

@@ -1,0 +1,298 @@
+"""Single-shooting planner and the stored five-bar throw (robots/five_bar/throw.npz)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+from scipy.integrate import solve_ivp
+
+from parallel_lqr import DynamicsError, TrajectoryError
+from parallel_lqr import planning as P
+from parallel_lqr.trajectory import Trajectory
+
+from .conftest import ROOT
+
+THROW = ROOT / "robots" / "five_bar" / "throw.npz"
+THROW_YAML = ROOT / "robots" / "five_bar" / "throw.yaml"
+
+OPEN_LOOP_TOL = 1e-6
+"""Open-loop reproduction bound over 50 ms windows [rad].  The stored states are a
+1 ms RK4 rollout under the stored actions (linear between knots, exactly what
+Trajectory.at returns); RK4's error over 50 steps is below 1e-9 rad on this motion
+and the projection moves states by ~1e-12, so 1e-6 has a wide margin, while
+an action error of 1 N m shows up as ~1e-4 rad (see the test that checks that)."""
+
+
+@pytest.fixture(scope="module")
+def throw() -> Trajectory:
+    return Trajectory.load(THROW)
+
+
+def open_loop_error(robot, ref: Trajectory, t0: float, window: float = 0.05) -> float:
+    """Largest joint-angle gap [rad] between x0(t) and the motion integrated from
+    x0(t0) under u0(t) alone, by an independent adaptive integrator (DOP853),
+    interval by interval because u0 has a kink at every knot."""
+    k0 = int(round(t0 / (ref.times[1] - ref.times[0])))
+    k1 = k0 + int(round(window / (ref.times[1] - ref.times[0])))
+    x = ref.states[k0].copy()
+    worst = 0.0
+    for k in range(k0, k1):
+        sol = solve_ivp(
+            lambda t, y: robot.dynamics.g(y, ref.at(t)[1]),
+            (ref.times[k], ref.times[k + 1]),
+            x,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-13,
+        )
+        x = sol.y[:, -1]
+        worst = max(worst, float(np.abs(x[: robot.nq] - ref.states[k + 1, : robot.nq]).max()))
+    return worst
+
+
+def window_starts(ref: Trajectory) -> list[float]:
+    crossings = ref.meta["crossings"]
+    return [0.0, 1.0, 2.0, *(round(c - 0.025, 3) for c in crossings), ref.duration - 0.05]
+
+
+# ------------------------------------------------------------ stored reference
+def test_stored_throw_follows_the_dynamics_open_loop(five_bar, throw):
+    for t0 in window_starts(throw):
+        assert open_loop_error(five_bar, throw, t0) < OPEN_LOOP_TOL, t0
+
+
+def test_open_loop_check_detects_a_wrong_action(five_bar, throw):
+    wrong = Trajectory(throw.times, throw.states, throw.actions + np.array([1.0, 0.0]))
+    assert open_loop_error(five_bar, wrong, 1.0) > 100 * OPEN_LOOP_TOL
+
+
+def test_stored_throw_stays_on_the_state_manifold(five_bar, throw):
+    residual = max(np.linalg.norm(five_bar.state_constraint(x)) for x in throw.states)
+    assert residual < 1e-9
+
+
+def test_stored_throw_respects_the_actuator_bound(five_bar, throw):
+    limit = five_bar.model.effortLimit[five_bar.actuated_v]
+    # linear between knots, so the knots bound the whole profile
+    assert np.all(np.abs(throw.actions) <= limit)
+    assert np.allclose(limit, 150.0)
+
+
+def test_stored_throw_crosses_the_forward_singularity_locus_twice(five_bar, throw):
+    crossings = P.singularity_crossings(five_bar, throw)
+    assert len(crossings) >= 2
+    np.testing.assert_allclose(crossings, throw.meta["crossings"], atol=1e-9)
+    for t in crossings:
+        before, _ = throw.at(t - 0.01)
+        after, _ = throw.at(t + 0.01)
+        s0 = five_bar.singularity_sign(before[:4])
+        s1 = five_bar.singularity_sign(after[:4])
+        assert s0 * s1 < 0
+    # the sign returns to the starting one: an excursion, not a single crossing
+    s_start = five_bar.singularity_sign(throw.states[0, :4])
+    s_end = five_bar.singularity_sign(throw.states[-1, :4])
+    assert s_start * s_end > 0
+
+
+def test_stored_throw_starts_at_rest_low_and_ends_high_and_fast(five_bar, throw):
+    x_start, x_end = throw.states[0], throw.states[-1]
+    assert np.all(x_start[five_bar.nq :] == 0.0)
+    # the first action holds the load: the start is an equilibrium
+    assert np.linalg.norm(five_bar.dynamics.g(x_start, throw.actions[0])) < 1e-10
+    p0, _ = P.frame_motion(five_bar, "end_effector", x_start)
+    p1, v1 = P.frame_motion(five_bar, "end_effector", x_end)
+    assert p0[1] < -2.0
+    assert p1[1] > 1.6
+    assert np.linalg.norm(v1) > 2.0
+    assert 3.0 <= throw.duration <= 5.0
+    np.testing.assert_allclose(np.diff(throw.times), 1e-3, atol=1e-12)
+
+
+def test_stored_throw_keeps_one_working_mode(five_bar, throw):
+    q2, q4 = throw.states[:, 1], throw.states[:, 3]
+    assert q2.min() > 0.14 and q2.max() < np.pi - 0.14
+    assert q4.max() < -0.14 and q4.min() > -np.pi + 0.14
+
+
+def test_stored_throw_balances_energy_with_actuator_work(five_bar, throw):
+    # dE/dt = u . v_actuated for the conservative constrained dynamics
+    energy = np.array([five_bar.dynamics.energy(x) for x in throw.states])
+    v_act = throw.states[:, five_bar.nq + five_bar.actuated_v]
+    power = np.einsum("ka,ka->k", throw.actions, v_act)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(throw.times))])
+    gap = np.abs(energy - energy[0] - work).max()
+    assert gap < 1e-3 * np.abs(energy - energy[0]).max()
+
+
+def test_yaml_summary_matches_the_stored_trajectory(five_bar, throw):
+    summary = yaml.safe_load(THROW_YAML.read_text())
+    assert summary["duration"] == pytest.approx(throw.duration)
+    times = [c["time"] for c in summary["crossings"]]
+    np.testing.assert_allclose(times, P.singularity_crossings(five_bar, throw), atol=1e-5)
+    assert {c["q3"] < 1.0 for c in summary["crossings"]} == {True, False}
+    p1, v1 = P.frame_motion(five_bar, "end_effector", throw.states[-1])
+    np.testing.assert_allclose(summary["end"]["position"], p1[:2], atol=1e-4)
+    assert summary["end"]["speed"] == pytest.approx(np.linalg.norm(v1), abs=1e-4)
+    assert summary["max_abs_action"] == pytest.approx(np.abs(throw.actions).max(), abs=1e-4)
+    assert summary["generation"]["seed"] == throw.meta["seed"]
+
+
+def test_stored_throw_is_tracked_through_both_crossings(five_bar, throw):
+    from parallel_lqr.lqr import TrajectoryLQR
+    from parallel_lqr.tangent import tangent_basis
+
+    ctrl = TrajectoryLQR(five_bar, throw)
+    rng = np.random.default_rng(7)
+    basis = tangent_basis(five_bar.state_constraint_jacobian(throw.states[0]))
+    dx = basis @ rng.standard_normal(basis.shape[1])
+    x = five_bar.project_state(throw.states[0] + 0.02 * dx / np.linalg.norm(dx))
+    g, dt = five_bar.dynamics.g, 1e-3
+    errors = []
+    for k in range(throw.times.size - 1):
+        t = throw.times[k]
+        k1 = g(x, ctrl(x, t))
+        k2 = g(x + 0.5 * dt * k1, ctrl(x + 0.5 * dt * k1, t + 0.5 * dt))
+        k3 = g(x + 0.5 * dt * k2, ctrl(x + 0.5 * dt * k2, t + 0.5 * dt))
+        k4 = g(x + dt * k3, ctrl(x + dt * k3, t + dt))
+        x = five_bar.project_state(x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+        errors.append(np.abs(x[:4] - throw.states[k + 1, :4]).max())
+    errors = np.array(errors)
+    for c in throw.meta["crossings"]:
+        assert errors[int(round(c / dt))] < 1e-3
+    assert errors[-1] < 1e-2
+
+
+# ---------------------------------------------------------------- planner
+def test_planner_reaches_a_point_goal_on_a_small_problem(five_bar):
+    x0 = five_bar.state(five_bar.pose("home"))
+    goal = [P.FrameGoal("end_effector", position=(0.2, 1.4, np.nan), velocity=(0.0, 0.0, np.nan))]
+    result = P.plan_shooting(
+        five_bar, x0, goal, 0.4, 5, fixed_knots=(0,), dt=5e-3, effort_weight=0.0, seed=3
+    )
+    assert result.success
+    np.testing.assert_array_equal(result.profile.values[0], 0.0)
+    p, v = P.frame_motion(five_bar, "end_effector", result.trajectory.states[-1])
+    np.testing.assert_allclose(p[:2], [0.2, 1.4], atol=1e-3)
+    np.testing.assert_allclose(v[:2], 0.0, atol=5e-3)
+    assert result.peak_action <= 150.0
+    # the reference is the rollout of the returned profile
+    again = P.integrate(five_bar, x0, result.profile, 0.4, 5e-3)
+    np.testing.assert_allclose(again.states, result.trajectory.states, atol=1e-12)
+
+
+def test_planner_finds_a_crossing_on_a_short_problem(five_bar):
+    problem = P.throw_task(five_bar)
+    hold = np.tile(problem.initial[0], (4, 1))
+    goal = [P.ModeVisit(-1, margin=0.2)]
+    result = P.plan_shooting(
+        five_bar, problem.x_start, goal, 0.6, 4, initial=hold, dt=5e-3, effort_weight=0.0
+    )
+    assert result.success
+    assert len(result.crossings) >= 1
+
+
+def test_shooting_sensitivities_match_finite_differences(five_bar):
+    rng = np.random.default_rng(11)
+    x0 = five_bar.state(five_bar.pose("home"))
+    times = np.linspace(0.0, 0.2, 3)
+    values = 10 * rng.standard_normal((3, 2))
+    dt = 5e-3
+    grid = dt * np.arange(41)
+    weights = np.column_stack([np.interp(grid, times, np.eye(3)[m]) for m in range(3)])
+    du = np.einsum("km,ab->kamb", weights, np.eye(2)).reshape(grid.size, 2, 6)
+    rollout, sens = P._rk4(five_bar, x0, P.TorqueProfile(times, values), 0.2, dt, du)
+    h = 1e-4
+    for j in range(6):
+        step = np.zeros(6)
+        step[j] = h
+        plus = P.integrate(
+            five_bar, x0, P.TorqueProfile(times, values + step.reshape(3, 2)), 0.2, dt
+        )
+        minus = P.integrate(
+            five_bar, x0, P.TorqueProfile(times, values - step.reshape(3, 2)), 0.2, dt
+        )
+        fd = (plus.states - minus.states) / (2 * h)
+        assert np.abs(sens[:, :, j] - fd).max() < 1e-6 * max(1.0, np.abs(fd).max())
+    # and they stay tangent to the manifold
+    assert np.abs(five_bar.state_constraint_jacobian(rollout.states[-1]) @ sens[-1]).max() < 1e-10
+
+
+def test_singularity_crossings_are_refined_by_linear_interpolation(five_bar):
+    times = np.arange(7.0)
+    signs = np.array([1.0, 0.5, -0.5, -1.0, 0.0, -1.0, 1.0])
+    rollout = P.Rollout(times, np.zeros((7, 8)), np.zeros((7, 2)), signs)
+    # the exact zero at t = 4 is a touch, not a crossing
+    assert P.singularity_crossings(five_bar, rollout) == pytest.approx([1.5, 5.5])
+
+
+def test_torque_profile_is_linear_between_knots_and_held_outside():
+    profile = P.TorqueProfile([0.0, 1.0, 3.0], [[0.0, 2.0], [10.0, -2.0], [-10.0, 0.0]])
+    np.testing.assert_allclose(profile(0.5), [5.0, 0.0])
+    np.testing.assert_allclose(profile(2.0), [0.0, -1.0])
+    np.testing.assert_allclose(profile(5.0), [-10.0, 0.0])
+    assert profile.peak == 10.0
+
+
+def test_lowest_configuration_is_the_stretched_corner_without_bounds(five_bar):
+    q = P.lowest_configuration(five_bar, guess=five_bar.configuration({"q1": -1.4, "q5": -1.7}))
+    y = five_bar.frame_position("end_effector", q)[1]
+    # both legs stretched: E at distance L + l = 2.04 m from both base pivots
+    assert y == pytest.approx(-np.sqrt(2.04**2 - 0.3236**2), abs=1e-7)
+    np.testing.assert_allclose(q[[1, 3]], 0.0, atol=1e-4)
+
+
+def test_lowest_configuration_respects_joint_bounds(five_bar):
+    bounds = {"q2": (0.2, np.pi - 0.2), "q4": (-np.pi + 0.2, -0.2)}
+    q = P.lowest_configuration(
+        five_bar, guess=five_bar.configuration({"q1": -1.5, "q2": 0.4}), bounds=bounds
+    )
+    assert np.linalg.norm(five_bar.residual(q)) < 1e-10
+    np.testing.assert_allclose([q[1], q[3]], [0.2, -0.2], atol=1e-6)
+    y = five_bar.frame_position("end_effector", q)[1]
+    assert -2.0142 < y < -2.0
+
+
+# ------------------------------------------------------------- bad inputs
+def test_knot_spacing_off_the_integration_grid_is_rejected(five_bar):
+    x0 = five_bar.state(five_bar.pose("home"))
+    with pytest.raises(TrajectoryError, match="multiple of the step"):
+        P.plan_shooting(five_bar, x0, [], 0.4, 4, dt=1e-3, search_dt=5e-3)
+
+
+def test_initial_knots_of_the_wrong_shape_are_rejected(five_bar):
+    x0 = five_bar.state(five_bar.pose("home"))
+    with pytest.raises(TrajectoryError, match=r"shape \(5, 2\)"):
+        P.plan_shooting(five_bar, x0, [], 0.4, 5, initial=np.zeros((5, 3)))
+
+
+def test_a_start_off_the_manifold_is_rejected(five_bar):
+    x0 = five_bar.state(five_bar.pose("home")) + 0.1
+    with pytest.raises(DynamicsError, match="not on the state manifold"):
+        P.plan_shooting(five_bar, x0, [], 0.4, 5)
+
+
+def test_a_non_positive_bound_is_rejected(five_bar):
+    x0 = five_bar.state(five_bar.pose("home"))
+    with pytest.raises(TrajectoryError, match="bound must be positive"):
+        P.plan_shooting(five_bar, x0, [], 0.4, 5, bound=0.0)
+
+
+def test_goal_terms_check_their_arguments(five_bar):
+    with pytest.raises(TrajectoryError, match=r"\+1 or -1"):
+        P.ModeVisit(0)
+    rollout = P.integrate(
+        five_bar,
+        five_bar.state(five_bar.pose("home")),
+        P.TorqueProfile([0, 0.01], [[0, 0]] * 2),
+        0.01,
+    )
+    with pytest.raises(TrajectoryError, match="unknown joint 'q9'.*q1, q2, q5, q4"):
+        P.JointRange("q9", 0.0, 1.0).residuals(five_bar, rollout)
+    with pytest.raises(TrajectoryError, match="residuals"):
+        P.plan_shooting(five_bar, rollout.states[0], [object()], 0.01, 2)
+
+
+def test_throw_task_needs_the_five_bar(spatial_robot):
+    with pytest.raises(TrajectoryError, match="needs the five-bar"):
+        P.throw_task(spatial_robot)
