@@ -110,6 +110,17 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser(
+        "bench",
+        help="performance figures: control law, derivatives, synthesis, simulation, scaling",
+    )
+    p.add_argument(
+        "--robot", action="append", help="robot description YAML (repeatable; default five-bar)"
+    )
+    p.add_argument("--quick", action="store_true", help="fewer repeats, smaller problems")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser(
         "demo", help="the paper's two test cases on the five-bar, figures and animations"
     )
     p.add_argument("--out", default="parallel-lqr-demo", help="output folder")
@@ -342,6 +353,18 @@ def _cmd_view(args: argparse.Namespace) -> int:
             time.sleep(0.2)
     finally:
         viewer.close()
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from parallel_lqr.bench import format_report, run_benchmarks
+
+    results = run_benchmarks(
+        args.robot or None,
+        quick=args.quick,
+        log=lambda line: print(line, file=sys.stderr, flush=True),
+    )
+    print(json.dumps(results) if args.json else format_report(results))
     return 0
 
 
