@@ -75,9 +75,7 @@ def five_bar() -> FiveBar:
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:
     if not CHROMIUM.exists() or not CHROMEDRIVER.exists():
-        reason = (
-            f"needs {CHROMIUM} and {CHROMEDRIVER} (Debian: apt-get install chromium chromium-driver)"
-        )
+        reason = f"needs {CHROMIUM} and {CHROMEDRIVER} (Debian: apt-get install chromium chromium-driver)"
         if os.environ.get("PARALLEL_LQR_REQUIRE_BROWSER"):  # CI: the browser tests must run
             pytest.fail(reason)
         pytest.skip(reason)
