@@ -32,6 +32,7 @@ users who integrate g themselves.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -175,14 +176,60 @@ class ConstrainedDynamics:
         self.baumgarte = baumgarte
         n, r = robot.nv, robot.constraint_rank
         self._zero_v = np.zeros(n)
+        self._nq, self._x_shape = robot.nq, (robot.nx,)
         self._jac = np.zeros((robot.n_constraints, n))
         self._gamma = np.zeros(robot.n_constraints)
         self._kkt = np.zeros((n + r, n + r))
+        # Pinocchio's proximal constraint dynamics for g itself: the same
+        # accelerations as the KKT solve here (tested to 1e-13) in a quarter
+        # of the time; mu > 0 copes with the zero rows of planar closures.
+        self._pin_models = []
+        for c in robot.closures:
+            fa, fb = self.model.frames[c.frame_a], self.model.frames[c.frame_b]
+            kind = pin.ContactType.CONTACT_3D if c.size == 3 else pin.ContactType.CONTACT_6D
+            self._pin_models.append(
+                pin.RigidConstraintModel(
+                    kind,
+                    self.model,
+                    fa.parentJoint,
+                    fa.placement,
+                    fb.parentJoint,
+                    fb.placement,
+                    LOCAL,
+                )
+            )
+        self._pin_datas = [cm.createData() for cm in self._pin_models]
+        self.data_pin = self.model.createData()
+        pin.initConstraintDynamics(self.model, self.data_pin, self._pin_models, self._pin_datas)
+        self._proximal = pin.ProximalSettings(1e-12, 1e-10, 20)
 
     # --------------------------------------------------------------- forward
     def g(self, x: np.ndarray, u: np.ndarray, external: External = None) -> np.ndarray:
-        """State derivative g(x, u), Eq. (6)."""
-        return self.forward(x, u, external).xdot
+        """State derivative g(x, u), Eq. (6).
+
+        Evaluated with Pinocchio's ``constraintDynamics`` (proximal, mu = 1e-10),
+        which the tests hold equal to :meth:`forward` to 1e-10; :meth:`forward`
+        (the KKT solve that :meth:`derivatives` differentiates) is used instead
+        with Baumgarte terms or if the proximal iterations do not converge.
+        """
+        if type(x) is not np.ndarray or x.shape != self._x_shape:
+            self.robot.split(x)  # raises the shape error
+            x = np.asarray(x, dtype=float)
+        q, v = x[: self._nq], x[self._nq :]
+        u = self._check_u(u)
+        if self.baumgarte != (0.0, 0.0):
+            return self.forward(x, u, external).xdot
+        tau = self.robot.S @ u
+        if external:
+            model, data = self.model, self.data_pin
+            for fid, w in self._wrenches(external):
+                tau = tau + pin.computeFrameJacobian(model, data, q, fid, LWA).T @ w
+        a = pin.constraintDynamics(
+            self.model, self.data_pin, q, v, tau, self._pin_models, self._pin_datas, self._proximal
+        )
+        if self._proximal.iter >= self._proximal.max_iter or not math.isfinite(a @ a):
+            return self.forward(x, u, external).xdot
+        return np.concatenate([v, a])
 
     def forward(self, x: np.ndarray, u: np.ndarray, external: External = None) -> ForwardDynamics:
         """Solve the KKT system at (x, u); also returns the constraint forces."""

@@ -11,6 +11,7 @@ each projection is recorded as the measured drift.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +25,9 @@ if TYPE_CHECKING:
     from parallel_lqr.robot import ParallelRobot
 
 Controller = Callable[[np.ndarray, float], np.ndarray]
+
+PROJECTION_TOL = 1e-12
+"""Drift ||F(x)|| below which a step's state is kept as it is (already on X)."""
 
 
 @dataclass(frozen=True)
@@ -320,13 +324,14 @@ def simulate(
             for _ in range(substeps):
                 x = _rk4(dyn, x, u, h, external)
             residuals[k + 1] = float(np.linalg.norm(plant.state_constraint(x)))
-            if not np.all(np.isfinite(x)):
+            if not math.isfinite(x @ x):
                 raise FloatingPointError("non-finite state")
             if residuals[k + 1] > residual_limit:
                 raise FloatingPointError(f"constraint drift {residuals[k + 1]:.3g} in one step")
             if np.abs(x[nq:]).max() > speed_limit:
                 raise FloatingPointError(f"joint speed above {speed_limit:g} rad/s")
-            x = plant.project_state(x)
+            if residuals[k + 1] > PROJECTION_TOL:
+                x = plant.project_state(x)
         except (FloatingPointError, AssemblyError, np.linalg.LinAlgError) as exc:
             diverged_at = t + dt
             message = str(exc)

@@ -183,3 +183,16 @@ def test_forward_dynamics_equals_pinocchio_constraint_dynamics(five_bar, spatial
             settings = pin.ProximalSettings(1e-14, mu, 200)
             a_pin = pin.constraintDynamics(model, data, q, v, robot.S @ u, models, datas, settings)
             np.testing.assert_allclose(a_pin, robot.dynamics.forward(x, u).a, atol=1e-8)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_g_through_pinocchio_equals_the_kkt_solve(five_bar, spatial_robot, seed):
+    """g uses Pinocchio's proximal solver; forward (differentiated by derivatives) the KKT."""
+    rng = np.random.default_rng(400 + seed)
+    for robot, frame, size, spread in robots(five_bar, spatial_robot):
+        x = random_state(robot, rng, spread)
+        u = 5 * rng.standard_normal(robot.nu)
+        ext = {frame: 5 * rng.standard_normal(size)}
+        np.testing.assert_allclose(
+            robot.dynamics.g(x, u, ext), robot.dynamics.forward(x, u, ext).xdot, atol=1e-10
+        )
