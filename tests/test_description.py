@@ -217,3 +217,15 @@ def test_gepetto_dialect_errors_name_its_keys(tmp_path):
     }
     with pytest.raises(RobotDescriptionError, match=r"type\[0\]': expected '3d' or '6d'"):
         load_description(write(tmp_path, data))
+
+
+def test_unreadable_file_is_reported(tmp_path):
+    path = tmp_path / "robot.yaml"
+    path.write_bytes(b"name: \xff\xfe\x00 broken")
+    with pytest.raises(RobotDescriptionError, match=r"robot\.yaml: cannot read the file"):
+        load_description(path)
+
+
+def test_serial_robot_with_no_closure_is_accepted(tmp_path):
+    robot = load_robot(write(tmp_path, variant(loop_closures=[])))
+    assert robot.constraint_rank == 0 and robot.state_dim == 8
