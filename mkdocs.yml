@@ -94,3 +94,4 @@ nav:
       - parallel_lqr.sdf: api/sdf.md
       - parallel_lqr.errors: api/errors.md
       - parallel_lqr.demo: api/demo.md
+      - parallel_lqr.bench: api/bench.md
