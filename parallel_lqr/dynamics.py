@@ -177,6 +177,19 @@ class ConstrainedDynamics:
         n, r = robot.nv, robot.constraint_rank
         self._zero_v = np.zeros(n)
         self._nq, self._x_shape = robot.nq, (robot.nx,)
+        rows = robot.rows
+        contiguous = rows.size and np.array_equal(rows, np.arange(rows[0], rows[0] + rows.size))
+        # a slice when the independent rows are contiguous: cheaper than fancy indexing
+        self._rows = slice(int(rows[0]), int(rows[0] + rows.size)) if contiguous else rows
+        self._eye = np.eye(self.model.nv)
+        self._fext = [pin.Force.Zero() for _ in range(self.model.njoints)]
+        self._frame_dual = {
+            fid: (frame.parentJoint, frame.placement.toDualActionMatrix())
+            for fid, frame in enumerate(self.model.frames)
+        }
+        self._frame_parent = {
+            fid: (frame.parentJoint, frame.placement) for fid, frame in enumerate(self.model.frames)
+        }
         self._jac = np.zeros((robot.n_constraints, n))
         self._gamma = np.zeros(robot.n_constraints)
         self._kkt = np.zeros((n + r, n + r))
@@ -269,7 +282,7 @@ class ConstrainedDynamics:
             gamma[r : r + size] = self._frame_acceleration(
                 data, c.frame_a, size
             ) - self._frame_acceleration(data, c.frame_b, size)
-        rows = robot.rows
+        rows = self._rows
         j, g = jac[rows], gamma[rows]
         alpha, beta = self.baumgarte
         if alpha or beta:
@@ -324,7 +337,10 @@ class ConstrainedDynamics:
     # ----------------------------------------------------------- derivatives
     def derivatives(self, x: np.ndarray, u: np.ndarray, external: External = None) -> Linearization:
         """Exact g, g_x and g_u at (x, u) (see the module docstring)."""
-        q, v = self.robot.split(x)
+        if type(x) is not np.ndarray or x.shape != self._x_shape:
+            self.robot.split(x)  # raises the shape error
+            x = np.asarray(x, dtype=float)
+        q, v = x[: self._nq], x[self._nq :]
         u = self._check_u(u)
         model, robot, n = self.model, self.robot, self.model.nv
         kkt, j, gamma, h = self._terms(q, v)
@@ -335,29 +351,40 @@ class ConstrainedDynamics:
         sol0 = _solve_symmetric(kkt, np.concatenate([robot.S @ u - h + tau_ext, -gamma]))
         a, lam = sol0[:n], -sol0[n:]
 
-        # world-fixed wrenches acting on the tree: constraint forces and external ones
+        # world-fixed wrenches acting on the tree: constraint forces and external ones,
+        # as (frame, wrench, has a moment); point closures and forces have none
+        acting = [(fid, w, bool(w[3:].any())) for fid, w in wrenches]
         full = np.zeros(robot.n_constraints)
-        full[robot.rows] = lam
+        full[self._rows] = lam
         for c in robot.closures:
             w = np.zeros(6)
             w[: c.size] = full[c.rows[0] : c.rows[0] + c.size]
-            wrenches.append((c.frame_a, w))
-            wrenches.append((c.frame_b, -w))
+            acting.append((c.frame_a, w, c.size == 6))
+            acting.append((c.frame_b, -w, c.size == 6))
 
-        data = self.data_d
-        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        # the kinematics of _terms (self.data, at q) give the frames' placements and Jacobians
+        kin = self.data
+        joint_forces = np.zeros((model.njoints, 6))
         correction = np.zeros((n, n))
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        for fid, w in wrenches:
-            frame = model.frames[fid]
-            rot = data.oMf[fid].rotation
-            f_local = pin.Force(rot.T @ w[:3], rot.T @ w[3:])
-            fext[frame.parentJoint] += frame.placement.act(f_local)
-            jl = pin.getFrameJacobian(model, data, fid, LOCAL)
+        for fid, w, moment in acting:
+            joint, dual = self._frame_dual[fid]
+            rot_t = kin.oMf[fid].rotation.T
+            jl = pin.getFrameJacobian(model, kin, fid, LOCAL)
+            jw = jl[3:]
             # d(R^T w)/dq = [R^T w]x J_w: the wrench is fixed in the world, not in the body
-            xi = np.vstack([pin.skew(f_local.linear), pin.skew(f_local.angular)])
-            correction += jl.T @ xi @ jl[3:]
+            f_lin = rot_t @ w[:3]
+            correction += jl[:3].T @ (pin.skew(f_lin) @ jw)
+            if moment:
+                f_ang = rot_t @ w[3:]
+                correction += jw.T @ (pin.skew(f_ang) @ jw)
+                joint_forces[joint] += dual @ np.concatenate([f_lin, f_ang])
+            else:
+                joint_forces[joint] += dual[:, :3] @ f_lin
+        fext = self._fext
+        for jid in range(1, model.njoints):
+            fext[jid].linear = joint_forces[jid, :3]
+            fext[jid].angular = joint_forces[jid, 3:]
+        data = self.data_d
         dtau_dq, dtau_dv, _ = pin.computeRNEADerivatives(model, data, q, v, a, fext)
         dr1_dq = dtau_dq - correction
         dr1_dv = dtau_dv
@@ -371,7 +398,7 @@ class ConstrainedDynamics:
                 dq_, dv_ = self._acceleration_derivatives(data, fid, size)
                 dr2_dq[r : r + size] += sign * dq_
                 dr2_dv[r : r + size] += sign * dv_
-        dr2_dq, dr2_dv = dr2_dq[robot.rows], dr2_dv[robot.rows]
+        dr2_dq, dr2_dv = dr2_dq[self._rows], dr2_dv[self._rows]
         alpha, beta = self.baumgarte
         if alpha or beta:
             jv_dq = robot.state_constraint_jacobian(np.concatenate([q, v]))[
@@ -389,7 +416,7 @@ class ConstrainedDynamics:
         rhs[:n, 2 * n :] = robot.S
         sol = _solve_symmetric(kkt, rhs)
         g_x = np.zeros((2 * n, 2 * n))
-        g_x[:n, n:] = np.eye(n)
+        g_x[:n, n:] = self._eye
         g_x[n:, :] = sol[:n, : 2 * n]
         g_u = np.zeros((2 * n, robot.nu))
         g_u[n:] = sol[:n, 2 * n :]
@@ -400,16 +427,16 @@ class ConstrainedDynamics:
     ) -> tuple[np.ndarray, np.ndarray]:
         """d/dq and d/dv (a held) of the closure-point acceleration used in gamma."""
         model = self.model
-        frame = model.frames[fid]
+        joint, placement = self._frame_parent[fid]
         _, lin_dq, lin_dv, _ = pin.getPointClassicAccelerationDerivatives(
-            model, data, frame.parentJoint, frame.placement, LWA
+            model, data, joint, placement, LWA
         )
         if size == 3:
             return lin_dq, lin_dv
         _, a_dq, a_dv, _ = pin.getFrameAccelerationDerivatives(model, data, fid, LOCAL)
         alpha_local = pin.getFrameAcceleration(model, data, fid, LOCAL).angular
-        jl = pin.getFrameJacobian(model, data, fid, LOCAL)
-        rot = data.oMf[fid].rotation
+        jl = pin.getFrameJacobian(model, self.data, fid, LOCAL)  # frame kinematics of _terms
+        rot = self.data.oMf[fid].rotation
         # world angular acceleration = R alpha_local; d(R w)/dq = R (dw/dq - [w]x J_w)
         ang_dq = rot @ (a_dq[3:] - pin.skew(alpha_local) @ jl[3:])
         ang_dv = rot @ a_dv[3:]
