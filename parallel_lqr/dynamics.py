@@ -89,6 +89,11 @@ class Linearization:
     g_x: np.ndarray
     g_u: np.ndarray
 
+    def in_basis(self, basis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(U^T g_x U, U^T g_u): the linearisation in the coordinates y = U^T x of a
+        tangent basis U (Eq. 20 at a fixed point)."""
+        return basis.T @ self.g_x @ basis, basis.T @ self.g_u
+
 
 @dataclass(frozen=True)
 class InverseDynamics:

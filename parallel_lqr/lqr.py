@@ -184,7 +184,7 @@ def tangent_linearization(
     """(A~, B~, U) at a fixed point: U^T g_x U and U^T g_u (Eq. 20)."""
     lin = robot.dynamics.derivatives(x0, u0)
     u_basis = tangent_basis(robot.state_constraint_jacobian(x0)) if basis is None else basis
-    return u_basis.T @ lin.g_x @ u_basis, u_basis.T @ lin.g_u, u_basis
+    return (*lin.in_basis(u_basis), u_basis)
 
 
 def _raise_not_stabilizable(report: Stabilizability, where: str, hint: str = "") -> None:

@@ -159,7 +159,6 @@ class SimulationResult:
                 ),
             )
         elif path.suffix == ".csv":
-            n = len(self.joint_names)
             header = (
                 ["t"]
                 + [f"q:{j}" for j in self.joint_names]
@@ -167,8 +166,6 @@ class SimulationResult:
                 + [f"u:{a}" for a in self.actuated_names]
                 + ["fx", "fy", "fz", "residual"]
             )
-            if len(header) != 1 + self.states.shape[1] + self.actions.shape[1] + 4:
-                header = ["t"] + [f"x{i}" for i in range(2 * n)]
             table = np.column_stack(
                 [self.times, self.states, self.actions, self.forces, self.residuals]
             )

@@ -58,6 +58,16 @@ def test_minimum_norm_action_at_upright_is_refused_with_the_package_error(five_b
     assert info.value.modes.size == 1
 
 
+def test_linearisation_in_a_tangent_basis(five_bar):
+    eq = five_bar.equilibrium("home")
+    lin = five_bar.dynamics.derivatives(eq.x, eq.u)
+    a, b, basis = tangent_linearization(five_bar, eq.x, eq.u)
+    np.testing.assert_allclose(lin.in_basis(basis)[0], a)
+    np.testing.assert_allclose(lin.in_basis(basis)[1], b)
+    # U spans the tangent space: g_x maps it into itself at a fixed point
+    np.testing.assert_allclose(basis @ a, lin.g_x @ basis, atol=1e-9)
+
+
 def test_open_loop_poles_do_not_depend_on_the_basis(five_bar):
     eq = five_bar.equilibrium("home")
     a, _, basis = tangent_linearization(five_bar, eq.x, eq.u)

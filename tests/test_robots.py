@@ -65,7 +65,10 @@ def test_robot_assembles_with_the_expected_mobility(case):
     assert r.state_dim == 2 * case.dof
 
 
-@pytest.mark.parametrize("case", CASES, ids=lambda c: c.name)
+DERIVATIVE_CASES = [*CASES, Case("double_pendulum", "upright", 0.0, 0.0, dof=2)]
+
+
+@pytest.mark.parametrize("case", DERIVATIVE_CASES, ids=lambda c: c.name)
 def test_robot_derivatives_match_finite_differences_on_the_manifold(case):
     r = robot(case.name)
     rng = np.random.default_rng(5)
