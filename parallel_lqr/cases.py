@@ -52,6 +52,8 @@ class HoldOptions:
         If set, saturate instead at this multiple of the holding torque |u0|.
     mass_scale:
         Plant masses and inertias scaled by this (model error).
+    length_scale:
+        Plant lengths scaled by this (model error; uniform, so the pose stays assembled).
     noise:
         Measurement noise on q [rad].
     delay:
@@ -69,6 +71,7 @@ class HoldOptions:
     effort_limit: bool = True
     limit_factor: float | None = None
     mass_scale: float = 1.0
+    length_scale: float = 1.0
     noise: float = 0.0
     delay: int = 0
 
@@ -94,7 +97,8 @@ def hold_pose(
         width=options.width,
         max_force=options.max_force,
     )
-    plant = robot.scaled(options.mass_scale) if options.mass_scale != 1.0 else None
+    scaled = options.mass_scale != 1.0 or options.length_scale != 1.0
+    plant = robot.scaled(options.mass_scale, options.length_scale) if scaled else None
     res = simulate(
         robot,
         ctrl,

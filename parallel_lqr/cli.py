@@ -61,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--controller", choices=["lqr", "ct", "both"], default="lqr")
     p.add_argument("--trials", type=int, default=0, help="robustness campaign over N seeds")
     p.add_argument("--mass-scale", type=float, default=1.0, help="plant mass error factor")
+    p.add_argument("--length-scale", type=float, default=1.0, help="plant length error factor")
     p.add_argument("--noise", type=float, default=0.0, help="measurement noise on q [rad]")
     p.add_argument("--delay", type=int, default=0, help="control delay [periods]")
     p.add_argument("--no-effort-limit", action="store_true", help="do not saturate")
@@ -176,6 +177,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             controller=name,
             effort_limit=not args.no_effort_limit,
             mass_scale=args.mass_scale,
+            length_scale=args.length_scale,
             noise=args.noise,
             delay=args.delay,
         )

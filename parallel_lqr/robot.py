@@ -415,21 +415,31 @@ class ParallelRobot:
             raise DynamicsError(f"expected a state of shape ({self.nx},), got {x.shape}")
         return x[: self.nq], x[self.nq :]
 
-    def scaled(self, mass: float = 1.0) -> ParallelRobot:
-        """A copy whose link masses and inertias are multiplied by ``mass``.
+    def scaled(self, mass: float = 1.0, length: float = 1.0) -> ParallelRobot:
+        """A copy with every mass multiplied by ``mass`` and every length by ``length``.
 
         A plant for model-error studies: the controller keeps the nominal
-        model, the simulation integrates this one.
+        model, the simulation integrates this one.  The length scale is
+        uniform (joint placements, centres of mass, frames and closure points),
+        so the same joint angles stay assembled; inertias scale as mass x
+        length^2.  For other changes, load a second description as the plant.
         """
-        if mass <= 0:
-            raise DynamicsError(f"mass scale must be positive, got {mass}")
+        if mass <= 0 or length <= 0:
+            raise DynamicsError(f"scales must be positive, got mass {mass}, length {length}")
         other = ParallelRobot(self.description)
-        for i in range(1, other.model.njoints):
-            inertia = other.model.inertias[i]
-            other.model.inertias[i] = pin.Inertia(
-                inertia.mass * mass, inertia.lever, inertia.inertia * mass
+        model = other.model
+        for i in range(1, model.njoints):
+            inertia = model.inertias[i]
+            model.inertias[i] = pin.Inertia(
+                inertia.mass * mass, inertia.lever * length, inertia.inertia * mass * length**2
             )
-        other.data = other.model.createData()
+            placement = model.jointPlacements[i]
+            model.jointPlacements[i] = pin.SE3(placement.rotation, placement.translation * length)
+        for frame in model.frames:
+            frame.placement = pin.SE3(
+                frame.placement.rotation, frame.placement.translation * length
+            )
+        other.data = model.createData()
         other._poses = dict(self._poses)
         return other
 

@@ -91,6 +91,22 @@ def test_model_error_noise_and_delay_are_applied(five_bar):
     assert np.abs(res.commanded[1:] - res.commanded[:-1]).max() > 0  # noise reaches the law
 
 
+def test_length_scaled_plant_keeps_the_pose_assembled_and_scales_the_geometry(five_bar):
+    q = five_bar.pose("upright")
+    big = five_bar.scaled(length=1.1)
+    assert np.linalg.norm(big.residual(q)) < 1e-12
+    np.testing.assert_allclose(
+        big.frame_position("end_effector", q),
+        1.1 * five_bar.frame_position("end_effector", q),
+        atol=1e-12,
+    )
+    # potential energy at rest: m g y scales with length
+    x = five_bar.state(q)
+    assert big.dynamics.energy(x) == pytest.approx(1.1 * five_bar.dynamics.energy(x))
+    _, report = hold_pose(five_bar, HoldOptions(duration=4.0, length_scale=1.05))
+    assert report["diverged_at"] is None and report["offset"] > 0
+
+
 def test_case_a_short_run_recovers_with_lqr_and_ct_torques_explode(five_bar):
     options = HoldOptions(duration=4.0, seed=1)
     res, report = hold_pose(five_bar, options)
