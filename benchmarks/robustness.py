@@ -72,6 +72,7 @@ def plot_preload(rows: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    rows = sorted(rows, key=lambda r: r["preload"])
     s = np.array([r["preload"] for r in rows])
     push = np.array([r["recoverable_push"] for r in rows])
     gain = np.array([r["gain_norm"] for r in rows])
