@@ -332,7 +332,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     from parallel_lqr.robot import load_robot
     from parallel_lqr.simulation import SimulationResult
-    from parallel_lqr.viewer import animate_states, robot_viewer
+    from parallel_lqr.viewer import animate_states, robot_viewer, viewer_singularity
 
     robot = load_robot(args.robot)
     viewer = robot_viewer(robot, server=args.html is None)
@@ -345,7 +345,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
             animate_states(viewer, robot, ref.times, ref.states)
         else:
             q = robot.pose(args.pose)
-            viewer.display(q, robot.singularity_measure(q))
+            viewer.display(q, viewer_singularity(robot, q))
         if args.html:
             print(f"wrote {viewer.save_html(args.html)}")
             return 0

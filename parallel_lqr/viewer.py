@@ -57,6 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 from pinocchio.visualize import MeshcatVisualizer
 from yourdfpy import filename_handler_magic
 
+from parallel_lqr.description import resolve_package_path
 from parallel_lqr.errors import ViewerError
 
 if TYPE_CHECKING:
@@ -89,9 +90,12 @@ def load_visual_model(urdf_path: str | Path, model: pin.Model) -> pin.GeometryMo
     """Build the visual geometry model of ``model`` from its URDF.
 
     Mesh file names (``package://pkg/...``, ``file://...``, relative or absolute) are
-    resolved with yourdfpy's rules (:func:`yourdfpy.filename_handler_magic`): after
-    dropping ``package://pkg/``, relative to the URDF's folder, then to each folder
-    above it.  Every visual mesh must resolve to an existing file.
+    resolved first as installed packages (:func:`parallel_lqr.description.resolve_package_path`:
+    ROS_PACKAGE_PATH, then the ``cmeel.prefix/share`` of wheels such as
+    example-robot-data), then with yourdfpy's rules
+    (:func:`yourdfpy.filename_handler_magic`): after dropping ``package://pkg/``,
+    relative to the URDF's folder, then to each folder above it.  Every visual mesh
+    must resolve to an existing file.
 
     Parameters
     ----------
@@ -124,7 +128,8 @@ def load_visual_model(urdf_path: str | Path, model: pin.Model) -> pin.GeometryMo
     for visual in root.iter("visual"):
         for mesh in visual.iter("mesh"):
             name = mesh.get("filename", "")
-            resolved = filename_handler_magic(name, dir=str(path.parent))
+            found = resolve_package_path(name) if name.startswith("package://") else None
+            resolved = str(found) if found else filename_handler_magic(name, dir=str(path.parent))
             if not name or not os.path.isfile(resolved):
                 missing.append(name)
             else:
@@ -132,8 +137,9 @@ def load_visual_model(urdf_path: str | Path, model: pin.Model) -> pin.GeometryMo
     if missing:
         listed = ", ".join(repr(m) for m in missing)
         raise ViewerError(
-            f"{path}: cannot find mesh file(s) {listed} (looked relative to "
-            f"{path.parent} and the folders above it, package:// prefix dropped)"
+            f"{path}: cannot find mesh file(s) {listed} (looked in the installed packages, "
+            f"then relative to {path.parent} and the folders above it, package:// prefix "
+            "dropped)"
         )
     try:
         return pin.buildGeomFromUrdfString(
@@ -884,10 +890,34 @@ class RobotViewer:
 
 
 def robot_viewer(robot: ParallelRobot, *, server: bool = False) -> RobotViewer:
-    """A :class:`RobotViewer` for a loaded robot: its URDF visuals, closures and end effector."""
+    """A :class:`RobotViewer` for a loaded robot: its URDF visuals, closures and end effector.
+
+    Scaled to the robot at its first pose: the camera stands back by 1.7 times the
+    farthest frame from the origin, and links turn red as the singularity measure
+    falls below a quarter of its value there (0.1 when that value is not finite).
+    """
     visual = load_visual_model(robot.description.urdf, robot.model)
     closures = [(c.frame_a, c.frame_b) for c in robot.closures]
-    return RobotViewer(robot.model, visual, closures, robot.end_effector, server=server)
+    q = robot.pose()
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    extent = max(0.3, max(float(np.linalg.norm(m.translation)) for m in robot.data.oMf))
+    measure = robot.singularity_measure(q)
+    threshold = 0.25 * measure if np.isfinite(measure) and measure > 1e-9 else 0.1
+    return RobotViewer(
+        robot.model,
+        visual,
+        closures,
+        robot.end_effector,
+        server=server,
+        singularity_threshold=threshold,
+        camera_position=(0.0, -1.7 * extent, 0.5 * extent),
+    )
+
+
+def viewer_singularity(robot: ParallelRobot, q: ArrayLike) -> float:
+    """The robot's forward-singularity measure, kept finite for colouring (no passive
+    joint or no loop: ``inf``, drawn as far from any singularity)."""
+    return min(robot.singularity_measure(np.asarray(q, dtype=float)), 1e3)
 
 
 def animate_states(
@@ -910,9 +940,9 @@ def animate_states(
     idx = np.unique(np.append(np.searchsorted(t, grid), t.size - 1))
     idx = idx[idx < t.size]
     qs = x[idx, : robot.nq]
-    singular = np.array([robot.singularity_measure(q) for q in qs])
+    singular = np.array([viewer_singularity(robot, q) for q in qs])
     f = None if forces is None else np.asarray(forces, dtype=float)[idx]
-    viewer.animate(t[idx], qs, forces=f, singularity=np.minimum(singular, 1e3))
+    viewer.animate(t[idx], qs, forces=f, singularity=singular)
 
 
 def write_animation(

@@ -117,3 +117,18 @@ def test_view_writes_html_of_a_run(tmp_path, demo):
     )
     assert code.returncode == 0, code.stderr
     assert html.stat().st_size > 100_000
+
+
+def test_view_draws_robots_with_package_meshes_and_without_loops(tmp_path):
+    """Cassie's meshes come from example-robot-data (package://); the double pendulum has
+    no loop, so no singularity measure: both must export."""
+    for name in ("cassie_leg", "double_pendulum"):
+        html = tmp_path / f"{name}.html"
+        yaml_path = FIVE_BAR.parents[1] / name / f"{name}.yaml"
+        proc = subprocess.run(
+            [sys.executable, "-m", "parallel_lqr", "view", str(yaml_path), "--html", str(html)],
+            capture_output=True,
+            text=True,
+        )
+        assert proc.returncode == 0, proc.stderr
+        assert html.stat().st_size > 100_000
