@@ -149,10 +149,33 @@ def _cmd_check(args: argparse.Namespace) -> int:
         f"singularity      {report['singularity_measure']:.3g}"
         " (smallest singular value of Phi_r; 0 at a forward singularity)"
     )
-    for key in ("equilibrium", "lqr"):
-        if key in report:
-            print(f"{key:<16} {json.dumps(report[key], default=_jsonable)}")
+    eq = report["equilibrium"]
+    kind = (
+        "unique" if eq["unique"] else f"a {eq['family_dim']}-parameter family (minimum norm shown)"
+    )
+    print(f"holding action   {_vector(eq['u0'])} N m, {kind}")
+    lqr = report["lqr"]
+    if not eq["unique"]:
+        print(f"LQR action       {_vector(lqr['u0'])} N m, preload {_vector(lqr['preload'])} N m")
+    print(f"controllability  margin {lqr['controllability_margin']:.3g} (PBH, relative)")
+    print(f"open-loop poles  {_poles(lqr['open_loop_poles'])}")
+    if lqr["closed_loop_poles"] is None:
+        print(f"closed loop      {lqr['error']}")
+    else:
+        w = lqr["weights"]
+        print(
+            f"closed-loop      {_poles(lqr['closed_loop_poles'])}"
+            f"  (k_q {w['k_q']:g}, k_v {w['k_v']:g}, k_u {w['k_u']:g})"
+        )
     return 0
+
+
+def _vector(values: Any) -> str:
+    return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
+
+
+def _poles(pairs: Any) -> str:
+    return ", ".join(f"{re:.3g}{im:+.3g}j" if im else f"{re:.3g}" for re, im in pairs)
 
 
 def _cmd_stabilize(args: argparse.Namespace) -> int:
@@ -379,11 +402,3 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary))
     return 0
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(type(value))
