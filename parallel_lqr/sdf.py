@@ -59,12 +59,13 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import warnings
 import xml.etree.ElementTree as ET
 from collections import deque
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -735,6 +736,20 @@ class _UrdfWriter:
 # --------------------------------------------------------------------------- main entry
 
 
+def _as_description_error(function: Callable[..., SdfModel]) -> Callable[..., SdfModel]:
+    """Report the reader's internal problems as RobotDescriptionError naming the file."""
+
+    @functools.wraps(function)
+    def wrapper(path: str | os.PathLike[str], *args: Any, **kwargs: Any) -> SdfModel:
+        try:
+            return function(path, *args, **kwargs)
+        except _Problem as problem:
+            raise RobotDescriptionError(Path(path), problem.key, problem.message) from None
+
+    return wrapper
+
+
+@_as_description_error
 def read_sdf(
     path: str | os.PathLike[str],
     *,
@@ -806,40 +821,6 @@ def read_sdf(
         welds the two links, so that joint's motion is lost. Pick ``root_link``,
         ``include`` or ``exclude_joints`` so that loops close at ball joints.
     """
-    try:
-        return _read_sdf(
-            path,
-            root_link=root_link,
-            include=include,
-            exclude_joints=exclude_joints,
-            freeze=freeze,
-            efforts=efforts,
-            velocities=velocities,
-            axis_overrides=axis_overrides,
-            default_velocity=default_velocity,
-            model_name=model_name,
-            robot_name=robot_name,
-            mesh_paths=mesh_paths,
-        )
-    except _Problem as problem:
-        raise RobotDescriptionError(Path(path), problem.key, problem.message) from None
-
-
-def _read_sdf(
-    path: str | os.PathLike[str],
-    *,
-    root_link: str,
-    include: Iterable[str] | None = None,
-    exclude_joints: Iterable[str] = (),
-    freeze: Mapping[str, float] | None = None,
-    efforts: Mapping[str, float] | None = None,
-    velocities: Mapping[str, float] | None = None,
-    axis_overrides: Mapping[str, Sequence[float]] | None = None,
-    default_velocity: float = 100.0,
-    model_name: str | None = None,
-    robot_name: str | None = None,
-    mesh_paths: Sequence[str | os.PathLike[str]] = (),
-) -> SdfModel:
     sdf_path = Path(path)
     model_elem, version = _load_model_element(sdf_path, model_name)
     legacy_axes = version < (1, 7)
