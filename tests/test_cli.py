@@ -141,3 +141,26 @@ def test_track_with_a_missing_trajectory_exits_2(tmp_path):
         text=True,
     )
     assert proc.returncode == 2 and "none.npz: file not found" in proc.stderr
+
+
+def test_stabilize_campaign_reports_the_recovery_rate(capsys, tmp_path):
+    out = run_json(
+        capsys,
+        "stabilize",
+        str(FIVE_BAR),
+        "--duration",
+        "2",
+        "--trials",
+        "3",
+        "--out",
+        str(tmp_path),
+        "--json",
+    )
+    assert out["trials"] == 3 and out["recovery_rate"] == 1.0 and out["failed_seeds"] == []
+    assert 0 < out["max_error"]["median"] <= out["max_error"]["p95"] <= out["max_error"]["max"]
+
+
+def test_track_campaign_reports_each_controllers_success_rate(capsys, tmp_path):
+    out = run_json(capsys, "track", str(FIVE_BAR), "--trials", "2", "--json")
+    assert out["lqr"]["success_rate"] == 1.0 and out["ct"]["success_rate"] == 0.0
+    assert out["ct"]["failed_seeds"] == [0, 1]
