@@ -149,7 +149,7 @@ def test_stabilize_campaign_reports_the_recovery_rate(capsys, tmp_path):
         "stabilize",
         str(FIVE_BAR),
         "--duration",
-        "2",
+        "3",
         "--trials",
         "3",
         "--out",
