@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -180,7 +180,7 @@ def hold_campaign(
     progress: bool = False,
 ) -> dict[str, Any]:
     """Test case A over ``trials`` seeds (options.seed, +1, ...), in parallel processes."""
-    jobs = [(str(robot_path), _with_seed(options, options.seed + i)) for i in range(trials)]
+    jobs = [(str(robot_path), replace(options, seed=options.seed + i)) for i in range(trials)]
     workers = workers or os.cpu_count() or 1
     if workers == 1:
         rows = [_trial(j) for j in jobs]
@@ -204,12 +204,6 @@ def hold_campaign(
         "max_action": float(max(r["max_action"] for r in rows)),
         "failed_seeds": [r["seed"] for r in rows if not r["recovered"]],
     }
-
-
-def _with_seed(options: HoldOptions, seed: int) -> HoldOptions:
-    from dataclasses import replace
-
-    return replace(options, seed=seed)
 
 
 # ------------------------------------------------------------------ case B
@@ -379,8 +373,6 @@ def track_campaign(
     workers: int | None = None,
 ) -> dict[str, Any]:
     """Case B over ``trials`` seeded push sequences: success rate of each controller."""
-    from dataclasses import replace
-
     jobs = [
         (str(robot.description.path), reference, name, replace(options, seed=options.seed + i))
         for name in controllers
