@@ -9,6 +9,7 @@ from scipy.integrate import solve_ivp
 
 from parallel_lqr import DynamicsError, TrajectoryError
 from parallel_lqr import planning as P
+from parallel_lqr.integration import rk4_step
 from parallel_lqr.trajectory import Trajectory
 
 from .conftest import ROOT
@@ -147,15 +148,14 @@ def test_stored_throw_is_tracked_through_both_crossings(five_bar, throw):
     basis = tangent_basis(five_bar.state_constraint_jacobian(throw.states[0]))
     dx = basis @ rng.standard_normal(basis.shape[1])
     x = five_bar.project_state(throw.states[0] + 0.02 * dx / np.linalg.norm(dx))
-    g, dt = five_bar.dynamics.g, 1e-3
+    dt = 1e-3
+
+    def closed_loop(t, y):
+        return five_bar.dynamics.g(y, ctrl(y, t))
+
     errors = []
     for k in range(throw.times.size - 1):
-        t = throw.times[k]
-        k1 = g(x, ctrl(x, t))
-        k2 = g(x + 0.5 * dt * k1, ctrl(x + 0.5 * dt * k1, t + 0.5 * dt))
-        k3 = g(x + 0.5 * dt * k2, ctrl(x + 0.5 * dt * k2, t + 0.5 * dt))
-        k4 = g(x + dt * k3, ctrl(x + dt * k3, t + dt))
-        x = five_bar.project_state(x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+        x = five_bar.project_state(rk4_step(closed_loop, throw.times[k], x, dt))
         errors.append(np.abs(x[:4] - throw.states[k + 1, :4]).max())
     errors = np.array(errors)
     for c in throw.meta["crossings"]:
@@ -201,7 +201,9 @@ def test_shooting_sensitivities_match_finite_differences(five_bar):
     grid = dt * np.arange(41)
     weights = np.column_stack([np.interp(grid, times, np.eye(3)[m]) for m in range(3)])
     du = np.einsum("km,ab->kamb", weights, np.eye(2)).reshape(grid.size, 2, 6)
-    rollout, sens = P._rk4(five_bar, x0, P.TorqueProfile(times, values), 0.2, dt, du)
+    rollout, sens = P.integrate_with_sensitivities(
+        five_bar, x0, P.TorqueProfile(times, values), 0.2, dt, du
+    )
     h = 1e-4
     for j in range(6):
         step = np.zeros(6)
@@ -296,3 +298,10 @@ def test_goal_terms_check_their_arguments(five_bar):
 def test_throw_task_needs_the_five_bar(spatial_robot):
     with pytest.raises(TrajectoryError, match="needs the five-bar"):
         P.throw_task(spatial_robot)
+
+
+def test_action_derivatives_of_the_wrong_shape_are_rejected(five_bar):
+    x0 = five_bar.state(five_bar.pose("home"))
+    profile = P.TorqueProfile([0.0, 0.1], [[0.0, 0.0]] * 2)
+    with pytest.raises(TrajectoryError, match=r"du_dp must have shape \(21, 2, P\)"):
+        P.integrate_with_sensitivities(five_bar, x0, profile, 0.1, 5e-3, np.zeros((20, 2, 3)))

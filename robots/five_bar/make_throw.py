@@ -21,6 +21,7 @@ import yaml
 
 import parallel_lqr
 from parallel_lqr import planning
+from parallel_lqr.integration import rk4_step
 from parallel_lqr.trajectory import Trajectory
 
 HERE = Path(__file__).resolve().parent
@@ -134,18 +135,14 @@ def track(robot, reference: Trajectory, scale: float, seed: int = 1) -> dict:
     g, dt, nq = robot.dynamics.g, 1e-3, robot.nq
     errors = [np.abs(x[:nq] - reference.states[0, :nq]).max()]
     peak = 0.0
+
+    def closed_loop(s: float, y: np.ndarray) -> np.ndarray:
+        return g(y, ctrl(y, s))
+
     for k in range(reference.times.size - 1):
         t = reference.times[k]
-
-        def f(y: np.ndarray, s: float) -> np.ndarray:
-            return g(y, ctrl(y, s))
-
-        k1 = f(x, t)
-        k2 = f(x + 0.5 * dt * k1, t + 0.5 * dt)
-        k3 = f(x + 0.5 * dt * k2, t + 0.5 * dt)
-        k4 = f(x + dt * k3, t + dt)
         peak = max(peak, float(np.abs(ctrl(x, t)).max()))
-        x = robot.project_state(x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+        x = robot.project_state(rk4_step(closed_loop, t, x, dt))
         errors.append(np.abs(x[:nq] - reference.states[k + 1, :nq]).max())
     err = np.array(errors)
     at = {f"{c:.3f}": float(err[int(round(c / dt))]) for c in reference.meta["crossings"]}

@@ -1,0 +1,279 @@
+"""Motions integrated under a torque profile, with their parameter sensitivities.
+
+A :class:`TorqueProfile` is piecewise linear through knots; :func:`integrate`
+rolls the forward dynamics x_dot = g(x, u) (paper Eq. 6) out under it with the
+shared RK4 step (:func:`parallel_lqr.integration.rk4_step`), projecting the
+state back onto the manifold F(x) = 0 (Eq. 3) after every step.
+
+:func:`integrate_with_sensitivities` also returns X_k = dx_k/dp for the
+parameters p of the actions.  It applies the same RK4 step to the state
+augmented with its variational equation X_dot = g_x X + g_u U, with the exact
+g_x, g_u of every stage (:meth:`ConstrainedDynamics.derivatives`): explicit
+Runge-Kutta methods commute with differentiation, so this is exactly the
+derivative of the discrete step.  The projection after each step contributes
+its own derivative (:func:`projection_derivative`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from parallel_lqr.errors import AssemblyError, DynamicsError, TrajectoryError
+from parallel_lqr.integration import rk4_step
+
+if TYPE_CHECKING:
+    from parallel_lqr.robot import ParallelRobot
+
+GRID_TOL = 1e-9
+"""Tolerance [s] when checking that times fall on an integration grid."""
+
+
+@dataclass(frozen=True)
+class TorqueProfile:
+    """Piecewise-linear actuator forces through knots.
+
+    Attributes
+    ----------
+    times:
+        Knot times (M,) [s], strictly increasing.
+    values:
+        Actuator forces at the knots (M, nu) [N m or N].
+    """
+
+    times: np.ndarray
+    values: np.ndarray
+
+    def __post_init__(self) -> None:
+        times = np.asarray(self.times, dtype=float)
+        values = np.asarray(self.values, dtype=float)
+        if values.ndim == 1:
+            values = values[:, None]
+        if times.ndim != 1 or times.size < 2 or np.any(np.diff(times) <= 0):
+            raise TrajectoryError(
+                f"a torque profile needs at least 2 strictly increasing knot times, got {times}"
+            )
+        if values.shape[0] != times.size:
+            raise TrajectoryError(
+                f"{times.size} knot times but {values.shape[0]} rows of knot values"
+            )
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "values", values)
+
+    @property
+    def nu(self) -> int:
+        return int(self.values.shape[1])
+
+    def __call__(self, t: float) -> np.ndarray:
+        """u(t), linear between knots, held outside [t0, tM] [N m]."""
+        return self.sample(np.array([t]))[0]
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """u at many times (N,) -> (N, nu) [N m]."""
+        times = np.asarray(times, dtype=float)
+        return np.column_stack(
+            [np.interp(times, self.times, self.values[:, j]) for j in range(self.nu)]
+        )
+
+    @property
+    def peak(self) -> float:
+        """max |u| over the profile (reached at a knot) [N m]."""
+        return float(np.abs(self.values).max())
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """A motion integrated under a torque profile, on a uniform grid.
+
+    Attributes
+    ----------
+    times:
+        Grid times (N,) [s].
+    states:
+        States x = (q, v) (N, nx).
+    actions:
+        Actuator forces (N, nu) [N m], the profile sampled on the grid.
+    signs:
+        det Phi_r at each state (N,) [m^2 for the five-bar]
+        (:meth:`ParallelRobot.singularity_sign`).
+    diverged:
+        True when the integration stopped early (non-finite state or failed
+        projection); the arrays then end at the last good state.
+    """
+
+    times: np.ndarray
+    states: np.ndarray
+    actions: np.ndarray
+    signs: np.ndarray
+    diverged: bool = False
+
+
+def integrate(
+    robot: ParallelRobot,
+    x_start: np.ndarray,
+    profile: TorqueProfile,
+    duration: float,
+    dt: float = 1e-3,
+) -> Rollout:
+    """Integrate the forward dynamics under a torque profile (RK4 + projection).
+
+    Parameters
+    ----------
+    robot:
+        The robot.
+    x_start:
+        Initial state, on the manifold.
+    profile:
+        The actuator forces.
+    duration:
+        Length of the motion [s], a multiple of ``dt``.
+    dt:
+        Integration step [s]; the profile's knots should lie on its grid for
+        the rollout to be exactly reproducible from the sampled actions.
+
+    Raises
+    ------
+    TrajectoryError
+        When ``duration`` is not a positive multiple of ``dt``.
+    DynamicsError
+        When ``x_start`` has the wrong shape or is off the state manifold.
+    """
+    check_grid(duration, dt, "duration")
+    return _rollout(robot, check_state(robot, x_start), profile, duration, dt, None)[0]
+
+
+def integrate_with_sensitivities(
+    robot: ParallelRobot,
+    x_start: np.ndarray,
+    profile: TorqueProfile,
+    duration: float,
+    dt: float,
+    du_dp: np.ndarray,
+) -> tuple[Rollout, np.ndarray]:
+    """The rollout of :func:`integrate` and its sensitivities to P action parameters.
+
+    Parameters
+    ----------
+    robot, x_start, profile, duration, dt:
+        As for :func:`integrate`.
+    du_dp:
+        Derivative of the grid actions with respect to the parameters
+        (N, nu, P) [N m per unit of parameter], N = duration / dt + 1.
+
+    Returns
+    -------
+    rollout, sensitivities
+        The rollout, and X_k = dx_k/dp (N', nx, P), tangent to the state
+        manifold (F_x X_k = 0); N' < N when the rollout diverged.
+    """
+    check_grid(duration, dt, "duration")
+    n = int(round(duration / dt)) + 1
+    if du_dp.ndim != 3 or du_dp.shape[:2] != (n, robot.nu):
+        raise TrajectoryError(
+            f"du_dp must have shape ({n}, {robot.nu}, P) (grid points x nu x parameters), "
+            f"got {du_dp.shape}"
+        )
+    return _rollout(robot, check_state(robot, x_start), profile, duration, dt, du_dp)
+
+
+def _stage(values: tuple, s: float, h: float):
+    """The step-start, midpoint or step-end value for the RK4 stage at offset s [s].
+
+    The profile is linear inside each step when its knots lie on the grid, so
+    the midpoint action is the mean of the step's end actions.
+    """
+    return values[0] if s < 0.25 * h else values[1] if s < 0.75 * h else values[2]
+
+
+def _rollout(
+    robot: ParallelRobot,
+    x_start: np.ndarray,
+    profile: TorqueProfile,
+    duration: float,
+    dt: float,
+    du_dp: np.ndarray | None,
+) -> tuple[Rollout, np.ndarray | None]:
+    n = int(round(duration / dt))
+    times = dt * np.arange(n + 1)
+    actions = profile.sample(times)
+    nx, nq = robot.nx, robot.nq
+    states = np.empty((n + 1, nx))
+    signs = np.empty(n + 1)
+    dyn = robot.dynamics
+    x = np.asarray(x_start, dtype=float)
+    states[0], signs[0] = x, robot.singularity_sign(x[:nq])
+    sens = None if du_dp is None else np.zeros((n + 1, nx, du_dp.shape[2]))
+    for k in range(n):
+        u = (actions[k], 0.5 * (actions[k] + actions[k + 1]), actions[k + 1])
+        try:
+            if sens is None:
+                x = rk4_step(lambda s, y, u=u: dyn.g(y, _stage(u, s, dt)), 0.0, x, dt)
+            else:
+                b = (du_dp[k], 0.5 * (du_dp[k] + du_dp[k + 1]), du_dp[k + 1])
+                shape = sens[k].shape
+
+                def variational(s: float, z: np.ndarray, u=u, b=b, shape=shape) -> np.ndarray:
+                    lin = dyn.derivatives(z[:nx], _stage(u, s, dt))
+                    dz = lin.g_x @ z[nx:].reshape(shape) + lin.g_u @ _stage(b, s, dt)
+                    return np.concatenate([lin.xdot, dz.ravel()])
+
+                z = rk4_step(variational, 0.0, np.concatenate([x, sens[k].ravel()]), dt)
+                x = z[:nx]
+            if not np.all(np.isfinite(x)):
+                raise FloatingPointError
+            x = robot.project_state(x)
+            if sens is not None:
+                sens[k + 1] = projection_derivative(robot, x) @ z[nx:].reshape(shape)
+        except (AssemblyError, FloatingPointError, np.linalg.LinAlgError):
+            m = k + 1
+            rollout = Rollout(times[:m], states[:m], actions[:m], signs[:m], diverged=True)
+            return rollout, None if sens is None else sens[:m]
+        states[k + 1] = x
+        signs[k + 1] = robot.singularity_sign(x[:nq])
+    return Rollout(times, states, actions, signs), sens
+
+
+def projection_derivative(robot: ParallelRobot, x: np.ndarray) -> np.ndarray:
+    """Derivative (nx, nx) of :meth:`ParallelRobot.project_state` at a state on the manifold.
+
+    [dq; dv] -> [P dq; (I - J^+ J) dv - J^+ d(J v)/dq P dq], P = I - Phi_q^+ Phi_q,
+    which maps any perturbation into the tangent space (F_x X = 0).
+    """
+    nq, r = robot.nq, robot.constraint_rank
+    f_x = robot.state_constraint_jacobian(x)
+    phi_q, jv_q, j = f_x[:r, :nq], f_x[r:, :nq], f_x[r:, nq:]
+    p_q = np.eye(nq) - np.linalg.pinv(phi_q) @ phi_q
+    j_pinv = np.linalg.pinv(j)
+    out = np.zeros((robot.nx, robot.nx))
+    out[:nq, :nq] = p_q
+    out[nq:, :nq] = -j_pinv @ jv_q @ p_q
+    out[nq:, nq:] = np.eye(robot.nv) - j_pinv @ j
+    return out
+
+
+def check_state(robot: ParallelRobot, x: np.ndarray) -> np.ndarray:
+    """``x`` as a float array, checked to lie on the state manifold (|F(x)| <= 1e-8).
+
+    Raises
+    ------
+    DynamicsError
+        When ``x`` has the wrong shape or is off the manifold.
+    """
+    x = np.asarray(x, dtype=float)
+    robot.split(x)
+    residual = float(np.linalg.norm(robot.state_constraint(x)))
+    if residual > 1e-8:
+        raise DynamicsError(
+            f"the start state is not on the state manifold (|F(x)| = {residual:.3g}); "
+            "project it first with robot.project_state(x)"
+        )
+    return x
+
+
+def check_grid(value: float, step: float, what: str) -> None:
+    """Raise :class:`TrajectoryError` unless ``value`` is a positive multiple of ``step`` [s]."""
+    n = round(value / step)
+    if n < 1 or abs(n * step - value) > GRID_TOL:
+        raise TrajectoryError(f"{what} must be a positive multiple of the step {step:g} s")
