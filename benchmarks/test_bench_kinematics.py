@@ -12,7 +12,6 @@ from parallel_lqr.bench import (  # noqa: E402
     FIVE_BAR,
     ProximalProjector,
     blas_threads_limited,
-    forward_kinematics,
     pinocchio_forward_kinematics,
     scipy_forward_kinematics,
     scipy_projection,
@@ -59,7 +58,7 @@ def test_pinocchio_proximal_projection(benchmark, robot, start):
 
 @pytest.mark.benchmark(group="forward kinematics (five-bar)")
 def test_gauss_newton_forward_kinematics(benchmark, robot, actuated):
-    benchmark(forward_kinematics, robot, actuated, robot.pose("home"))
+    benchmark(robot.forward_kinematics, actuated, robot.pose("home"))
 
 
 @pytest.mark.benchmark(group="forward kinematics (five-bar)")
@@ -70,5 +69,5 @@ def test_scipy_forward_kinematics(benchmark, robot, actuated):
 @pytest.mark.benchmark(group="forward kinematics (five-bar)")
 def test_pinocchio_reduced_model_forward_kinematics(benchmark, robot, actuated):
     sol = benchmark(pinocchio_forward_kinematics, robot, actuated, robot.pose("home"))
-    ref = forward_kinematics(robot, actuated, robot.pose("home"))
+    ref = robot.forward_kinematics(actuated, robot.pose("home"))
     assert np.allclose(sol.q, ref.q, atol=1e-10)

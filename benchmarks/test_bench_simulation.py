@@ -9,8 +9,9 @@ pytest.importorskip("pytest_benchmark")
 
 from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import FIVE_BAR, blas_threads_limited, pinocchio_constraint_dynamics  # noqa: E402
+from parallel_lqr.integration import rk4_step  # noqa: E402
 from parallel_lqr.lqr import FixedPointLQR  # noqa: E402
-from parallel_lqr.simulation import _rk4, simulate  # noqa: E402
+from parallel_lqr.simulation import simulate  # noqa: E402
 
 pytestmark = pytest.mark.benchmark(group="simulation (five-bar at upright, 1 kHz)")
 
@@ -38,12 +39,14 @@ def test_one_second_of_closed_loop(benchmark, loop):
 
 def test_rk4_step(benchmark, loop):
     robot, controller, x0 = loop
-    benchmark(_rk4, robot.dynamics, x0, controller(x0, 0.0), 1e-3, {})
+    u = controller(x0, 0.0)
+    benchmark(rk4_step, lambda _t, x: robot.dynamics.g(x, u), 0.0, x0, 1e-3)
 
 
 def test_projection_after_a_step(benchmark, loop):
     robot, controller, x0 = loop
-    x1 = _rk4(robot.dynamics, x0, controller(x0, 0.0), 1e-3, {})
+    u = controller(x0, 0.0)
+    x1 = rk4_step(lambda _t, x: robot.dynamics.g(x, u), 0.0, x0, 1e-3)
     benchmark(robot.project_state, x1)
 
 

@@ -11,8 +11,8 @@ from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import FIVE_BAR, blas_threads_limited, swing_reference  # noqa: E402
 from parallel_lqr.lqr import (  # noqa: E402
     TrajectoryLQR,
-    _riccati_backward,
     continuous_basis,
+    riccati_backward,
     weights,
 )
 from parallel_lqr.trajectory import Trajectory  # noqa: E402
@@ -63,5 +63,5 @@ def test_riccati_backward(benchmark, setup):
     q, r = weights(robot)
     q_all = np.einsum("kia,ij,kjb->kab", res.U, q, res.U)
     args = (ref.times, res.A, res.B, q_all, r, res.S_final)
-    s_all = benchmark.pedantic(_riccati_backward, args, rounds=3, iterations=1)
+    s_all = benchmark.pedantic(riccati_backward, args, rounds=3, iterations=1)
     assert np.allclose(s_all, res.S)

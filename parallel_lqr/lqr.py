@@ -13,8 +13,9 @@ product (and a linear blend of two knots along a trajectory).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -372,6 +373,11 @@ class TrajectoryLQRResult:
         Terminal condition used.
     min_eig_S:
         Smallest eigenvalue of S over the knots (PSD check).
+    timings:
+        Wall time [s] of the synthesis: ``total``, and its disjoint parts
+        ``basis`` (:func:`continuous_basis`), ``linearisation`` (g_x, g_u at
+        the knots and A~, B~) and ``riccati`` (:func:`riccati_backward`);
+        what the benchmarks report as the share of each part.
     """
 
     times: np.ndarray
@@ -384,6 +390,7 @@ class TrajectoryLQRResult:
     B: np.ndarray
     S_final: np.ndarray
     min_eig_S: float
+    timings: Mapping[str, float] = field(default_factory=dict)
 
 
 def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.ndarray, np.ndarray]:
@@ -442,7 +449,7 @@ class TrajectoryLQR:
     -----
     The differential Riccati equation (14) is integrated backwards exactly
     over each knot interval (coefficients frozen at its midpoint; see
-    :func:`_riccati_backward`), which is stable however stiff; S is checked to
+    :func:`riccati_backward`), which is stable however stiff; S is checked to
     stay symmetric positive semi-definite.
     """
 
@@ -458,6 +465,7 @@ class TrajectoryLQR:
         k_u: Weight | None = None,
         S_final: np.ndarray | None = None,
     ) -> None:
+        start = time.perf_counter()
         if reference.nx != robot.nx or reference.nu != robot.nu:
             raise ControllerError(
                 f"reference has {reference.nx} states and {reference.nu} actions, "
@@ -482,19 +490,23 @@ class TrajectoryLQR:
         times = reference.times
         n_knots, d = times.size, robot.state_dim
         u_all, ud_all = continuous_basis(robot, reference)
+        t_basis = time.perf_counter()
         a_all = np.empty((n_knots, d, d))
         b_all = np.empty((n_knots, d, robot.nu))
         for k in range(n_knots):
             lin = robot.dynamics.derivatives(reference.states[k], reference.actions[k])
             a_all[k] = ud_all[k].T @ u_all[k] + u_all[k].T @ lin.g_x @ u_all[k]
             b_all[k] = u_all[k].T @ lin.g_u
+        t_lin = time.perf_counter()
         q_all = np.einsum("kia,ij,kjb->kab", u_all, Q, u_all)
         if S_final is None:
             S_final = self._default_final(reference, u_all[-1], q_all[-1], R, Q)
         S_final = np.asarray(S_final, dtype=float)
         if S_final.shape != (d, d):
             raise ControllerError(f"S_final must be a {d}x{d} matrix, got shape {S_final.shape}")
-        s_all = _riccati_backward(times, a_all, b_all, q_all, R, S_final)
+        t_riccati = time.perf_counter()
+        s_all = riccati_backward(times, a_all, b_all, q_all, R, S_final)
+        t_riccati = time.perf_counter() - t_riccati
         min_eig = float(min(np.linalg.eigvalsh(s).min() for s in s_all))
         if min_eig < -1e-8 * max(1.0, float(np.abs(s_all).max())):
             raise ControllerError(
@@ -504,8 +516,14 @@ class TrajectoryLQR:
         r_inv = np.linalg.inv(R)
         k_all = np.einsum("ij,kaj,kab->kib", r_inv, b_all, s_all)
         g_all = np.einsum("kia,kxa->kix", k_all, u_all)
+        timings = {
+            "basis": t_basis - start,
+            "linearisation": t_lin - t_basis,
+            "riccati": t_riccati,
+            "total": time.perf_counter() - start,
+        }
         self.result = TrajectoryLQRResult(
-            times, k_all, g_all, s_all, u_all, ud_all, a_all, b_all, S_final, min_eig
+            times, k_all, g_all, s_all, u_all, ud_all, a_all, b_all, S_final, min_eig, timings
         )
         self._gains = g_all
         self._dg = np.diff(g_all, axis=0)
@@ -536,7 +554,7 @@ class TrajectoryLQR:
         return u0 - gain @ (x - x0)
 
 
-def _riccati_backward(
+def riccati_backward(
     times: np.ndarray,
     a_all: np.ndarray,
     b_all: np.ndarray,
@@ -548,8 +566,8 @@ def _riccati_backward(
 
     Over each knot interval the coefficients are frozen at the interval's
     midpoint and the equation is solved exactly through its Hamiltonian
-    H = [[A, -B R^-1 B^T], [-Q, -A^T]]: [X; Y](t_k) = expm(-H dt) [I; S_k+1],
-    S_k = Y X^-1 (Davison-Maki on one interval).  This is second-order accurate
+    ``H = [[A, -B R^-1 B^T], [-Q, -A^T]]``: ``[X; Y](t_k) = expm(-H dt) [I; S_k+1]``,
+    ``S_k = Y X^-1`` (Davison-Maki on one interval).  This is second-order accurate
     in the knot spacing and, being exact for each frozen interval, stable for
     any stiffness (fast modes do not force small steps, unlike an explicit
     integrator); S is re-symmetrised after every interval.

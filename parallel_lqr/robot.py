@@ -78,6 +78,26 @@ class LoopClosure:
         return 3 if self.spec.type == "point" else 6
 
 
+@dataclass(frozen=True)
+class KinematicsSolution:
+    """The result of one kinematics solve (:meth:`ParallelRobot.assemble`,
+    :meth:`ParallelRobot.forward_kinematics`).
+
+    Attributes
+    ----------
+    q:
+        The configuration (nq) [rad or m].
+    iterations:
+        Gauss-Newton iterations taken (one constraint Jacobian each).
+    residual:
+        Norm of the loop-closure residual at ``q`` [m or rad].
+    """
+
+    q: np.ndarray
+    iterations: int
+    residual: float
+
+
 def load_robot(path: str | Path) -> ParallelRobot:
     """Load a parallel robot from its YAML description.
 
@@ -311,7 +331,20 @@ class ParallelRobot:
         """Nearest assembled configuration to ``q`` (Gauss-Newton, minimum-norm steps).
 
         Minimum-norm steps (least squares on Phi_q) keep the iteration well
-        defined at forward singularities, where Phi_r drops rank.
+        defined at forward singularities, where Phi_r drops rank.  The same
+        iteration with its count and residual: :meth:`assemble`.
+
+        Raises
+        ------
+        AssemblyError
+            When the residual stays above :data:`ASSEMBLY_TOL`.
+        """
+        return self.assemble(q, tol=tol, max_iter=max_iter).q
+
+    def assemble(
+        self, q: np.ndarray, *, tol: float = 1e-12, max_iter: int = 100
+    ) -> KinematicsSolution:
+        """:meth:`project_configuration`, returning the iterations taken and the residual.
 
         Raises
         ------
@@ -319,30 +352,95 @@ class ParallelRobot:
             When the residual stays above :data:`ASSEMBLY_TOL`.
         """
         q = np.array(self._check_q(q), dtype=float)
-        res = self.residual(q)
-        for _ in range(max_iter):
-            norm = float(np.linalg.norm(res))
-            if norm < tol:
-                break
-            step = _min_norm_solve(self.constraint_jacobian(q), res)
-            alpha = 1.0
-            while True:
-                trial = q - alpha * step
-                trial_res = self.residual(trial)
-                if np.linalg.norm(trial_res) < norm or alpha < 1e-4:
-                    break
-                alpha *= 0.5
-            q, res = trial, trial_res
-        norm = float(np.linalg.norm(res))
-        if norm > ASSEMBLY_TOL:
+        sol = self._gauss_newton(q, None, tol, max_iter)
+        if sol.residual > ASSEMBLY_TOL:
             raise AssemblyError(
                 self.description.path,
                 None,
-                f"the loop closures could not be assembled: the residual stayed at {norm:.3g} "
-                f"(tolerance {ASSEMBLY_TOL:g})",
-                residual=norm,
+                f"the loop closures could not be assembled: the residual stayed at "
+                f"{sol.residual:.3g} (tolerance {ASSEMBLY_TOL:g})",
+                residual=sol.residual,
             )
-        return q
+        return sol
+
+    def forward_kinematics(
+        self,
+        q_actuated: np.ndarray,
+        q_guess: np.ndarray | None = None,
+        *,
+        tol: float = 1e-12,
+        max_iter: int = 50,
+    ) -> KinematicsSolution:
+        """Closed-loop forward kinematics: actuated joints in, assembled configuration out.
+
+        The actuated coordinates are fixed at ``q_actuated`` and the passive
+        ones solved from Phi(q) = 0 by Gauss-Newton on the passive columns
+        Phi_r of the constraint Jacobian (minimum-norm steps, halved until the
+        residual decreases), starting from ``q_guess`` (default: the first
+        pose).  The assembly branch found is the one Newton's method reaches
+        from the guess.
+
+        Parameters
+        ----------
+        q_actuated:
+            Actuated joint values (nu) [rad or m], in ``actuated_names`` order.
+        q_guess:
+            Starting configuration (nq).
+        tol:
+            Residual norm at which to stop [m, rad].
+        max_iter:
+            Iteration limit.
+
+        Raises
+        ------
+        AssemblyError
+            When the residual stays above :data:`ASSEMBLY_TOL` (the actuated
+            input is outside the workspace, or the guess too far).
+        """
+        q = np.array(self.pose() if q_guess is None else self._check_q(q_guess), dtype=float)
+        values = np.asarray(q_actuated, dtype=float).ravel()
+        if values.shape != (self.nu,):
+            raise DynamicsError(
+                f"expected {self.nu} actuated joint values ({', '.join(self.actuated_names)}), "
+                f"got shape {np.shape(q_actuated)}"
+            )
+        q[self.actuated_v] = values
+        sol = self._gauss_newton(q, self.passive_v, tol, max_iter)
+        if sol.residual > ASSEMBLY_TOL:
+            raise AssemblyError(
+                self.description.path,
+                None,
+                f"forward kinematics did not converge: residual {sol.residual:.3g} after "
+                f"{sol.iterations} iterations",
+                residual=sol.residual,
+            )
+        return sol
+
+    def _gauss_newton(
+        self, q: np.ndarray, columns: np.ndarray | None, tol: float, max_iter: int
+    ) -> KinematicsSolution:
+        """Minimum-norm Gauss-Newton on Phi(q) = 0 over ``columns`` of q (all if None)."""
+        res = self.residual(q)
+        norm = float(np.linalg.norm(res))
+        it = 0
+        while norm >= tol and it < max_iter:
+            jac = self.constraint_jacobian(q)
+            step = _min_norm_solve(jac if columns is None else jac[:, columns], res)
+            alpha = 1.0
+            while True:
+                trial = q.copy()
+                if columns is None:
+                    trial -= alpha * step
+                else:
+                    trial[columns] -= alpha * step
+                trial_res = self.residual(trial)
+                trial_norm = float(np.linalg.norm(trial_res))
+                if trial_norm < norm or alpha < 1e-4:
+                    break
+                alpha *= 0.5
+            q, res, norm = trial, trial_res, trial_norm
+            it += 1
+        return KinematicsSolution(q, it, norm)
 
     def project_state(self, x: np.ndarray) -> np.ndarray:
         """Project a state onto X: configuration by Gauss-Newton, then v onto null(J)."""

@@ -13,10 +13,10 @@ import pytest
 from parallel_lqr import AssemblyError, load_robot
 from parallel_lqr.bench import (
     SECTIONS,
+    TARGETS,
     ProximalProjector,
     five_bar_chain,
     format_report,
-    forward_kinematics,
     pinocchio_forward_kinematics,
     plot_scaling,
     run_benchmarks,
@@ -25,6 +25,7 @@ from parallel_lqr.bench import (
 from tests.conftest import FIVE_BAR
 
 
+# the tests that read ``results`` run the whole quick bench (every section): slow
 @pytest.fixture(scope="module")
 def results() -> dict:
     return run_benchmarks([str(FIVE_BAR)], quick=True)
@@ -42,6 +43,7 @@ def _timings(node):
             yield from _timings(value)
 
 
+@pytest.mark.slow
 def test_quick_run_has_every_section_and_is_json_ready(results):
     assert set(results) >= {"machine", "settings", "targets", "robots", "scaling", "elapsed_s"}
     assert results["settings"]["quick"] is True
@@ -57,20 +59,31 @@ def test_quick_run_has_every_section_and_is_json_ready(results):
         assert record["rounds"] >= 1
 
 
+@pytest.mark.slow
 def test_targets_are_reported_with_a_verdict(results):
     five_bar = results["robots"][0]
-    names = [t["name"] for s in SECTIONS[:-1] for t in five_bar[s]["targets"]]
-    assert len(names) == 6  # law ratio, law time, FD ratio, 2 syntheses, real-time factor
-    for section in SECTIONS[:-1]:
-        for target in five_bar[section]["targets"]:
-            assert isinstance(target["met"], bool) and target["op"] in (">=", "<")
+    targets = [t for s in SECTIONS[:-1] for t in five_bar[s]["targets"]]
+    # law ratio, law time, FD ratio, 2 syntheses, real-time factor, g / constraintDynamics
+    assert sorted(t["key"] for t in targets) == sorted([*TARGETS, "synthesis_time"])
+    for target in targets:
+        assert isinstance(target["met"], bool) and target["op"] in (">=", "<=")
+        op, threshold = TARGETS[target["key"]]
+        assert (target["op"], target["threshold"]) == (op, threshold)
+        value = target["value"]
+        assert target["met"] == (value >= threshold if op == ">=" else value <= threshold)
+    text = format_report(results)
+    assert f"Targets: {sum(t['met'] for t in targets)} of {len(targets)} met" in text
+    # once under its section, once in the summary
+    assert text.count("NOT MET") == 2 * sum(not t["met"] for t in targets)
 
 
+@pytest.mark.slow
 def test_exact_derivatives_agree_with_finite_differences(results):
     diff = results["robots"][0]["linearisation"]["max_relative_difference"]
     assert diff["g_x"] < 1e-6 and diff["g_u"] < 1e-6 and diff["g_x_tangent"] < 1e-6
 
 
+@pytest.mark.slow
 def test_projection_methods_all_assemble_and_the_minimum_norm_ones_agree(results):
     projection = results["robots"][0]["kinematics"]["projection"]
     for name, entry in projection.items():
@@ -81,6 +94,7 @@ def test_projection_methods_all_assemble_and_the_minimum_norm_ones_agree(results
     assert projection["scipy_least_squares"]["max_distance_to_package"] < 0.05
 
 
+@pytest.mark.slow
 def test_forward_kinematics_methods_find_the_same_configuration(results):
     fk = results["robots"][0]["kinematics"]["forward_kinematics"]
     for name, entry in fk.items():
@@ -88,20 +102,29 @@ def test_forward_kinematics_methods_find_the_same_configuration(results):
         assert entry["max_distance_to_package_gauss_newton"] < 1e-9, name
 
 
+@pytest.mark.slow
 def test_simulation_stays_on_the_manifold_and_pinocchio_floor_matches_g(results):
     sim = results["robots"][0]["simulation"]
     assert sim["pose"] == "upright" and sim["steps"] == 500
     assert sim["max_drift"] < 1e-6
+    assert 0 <= sim["projections"] <= sim["steps"]
     assert sim["floor"]["max_abs_difference_to_g"] < 1e-8
+    assert sim["floor"]["g/pin_constraint_dynamics"]["median_x"] > 0
 
 
-def test_synthesis_parts_add_up_to_the_total(results):
+@pytest.mark.slow
+def test_synthesis_reports_the_parts_the_controller_timed(results):
     for entry in results["robots"][0]["synthesis"]["references"].values():
-        shares = [entry["parts"][p]["share"] for p in ("basis", "linearisation", "riccati")]
-        assert all(0 <= s <= 1 for s in shares) and sum(shares) <= 1 + 1e-9
         assert entry["knots"] == 1001
+        for part in ("basis", "linearisation", "riccati"):
+            assert entry["parts"][part]["median_s"] > 0
+            assert 0 < entry["parts"][part]["share"] < 1
+        # "other" is the remainder by definition (weights, checks, gains): never negative,
+        # because the three parts are disjoint intervals inside the total
+        assert entry["parts"]["other"]["min_s"] >= 0
 
 
+@pytest.mark.slow
 def test_scaling_family_assembles_with_as_many_dof_as_actuators(results):
     rows = results["scaling"]["rows"]
     assert [r["k"] for r in rows] == [1, 2, 3]
@@ -113,6 +136,7 @@ def test_scaling_family_assembles_with_as_many_dof_as_actuators(results):
     assert results["scaling"]["fits"]["derivatives"]["exponent_all"] is not None
 
 
+@pytest.mark.slow
 def test_report_and_plot_are_written(results, tmp_path):
     text = format_report(results)
     for title in (
@@ -145,7 +169,7 @@ def test_chain_of_three_loops_has_three_independent_closures(tmp_path):
 def test_forward_kinematics_agree_and_hold_the_actuated_joints(five_bar):
     q0 = five_bar.pose("home")
     act = q0[five_bar.actuated_v] + np.array([0.04, -0.03])
-    ours = forward_kinematics(five_bar, act, q0)
+    ours = five_bar.forward_kinematics(act, q0)
     np.testing.assert_array_equal(ours.q[five_bar.actuated_v], act)
     for other in (
         scipy_forward_kinematics(five_bar, act, q0),
@@ -156,7 +180,7 @@ def test_forward_kinematics_agree_and_hold_the_actuated_joints(five_bar):
 
 def test_forward_kinematics_outside_the_workspace_raises(five_bar):
     with pytest.raises(AssemblyError, match="forward kinematics did not converge"):
-        forward_kinematics(five_bar, np.array([np.pi, 0.0]), five_bar.pose("home"))
+        five_bar.forward_kinematics(np.array([np.pi, 0.0]), five_bar.pose("home"))
 
 
 def test_proximal_projection_handles_frame_closures(spatial_robot):

@@ -172,3 +172,13 @@ def test_reference_shape_mismatch_is_reported(five_bar):
     bad = Trajectory(np.array([0.0, 1.0]), np.zeros((2, 6)), np.zeros((2, 2)))
     with pytest.raises(ControllerError, match="reference has 6 states"):
         TrajectoryLQR(five_bar, bad)
+
+
+def test_synthesis_records_disjoint_part_timings_inside_its_total(five_bar):
+    eq = five_bar.equilibrium("home")
+    timings = TrajectoryLQR(five_bar, Trajectory.constant(eq.x, eq.u, 0.05, 1e-3)).result.timings
+    assert set(timings) == {"basis", "linearisation", "riccati", "total"}
+    parts = [timings[p] for p in ("basis", "linearisation", "riccati")]
+    assert all(p > 0 for p in parts)
+    # measured as consecutive intervals of one clock inside the constructor
+    assert sum(parts) <= timings["total"]

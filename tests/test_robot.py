@@ -125,3 +125,26 @@ def test_tangent_space_has_dimension_d_x(five_bar, spatial_robot):
         x = random_state(robot, np.random.default_rng(3))
         u_basis = tangent_basis(robot.state_constraint_jacobian(x))
         assert u_basis.shape == (robot.nx, robot.state_dim)
+
+
+def test_forward_kinematics_holds_the_actuated_joints_and_assembles(five_bar):
+    q0 = five_bar.pose("home")
+    act = q0[five_bar.actuated_v] + np.array([0.04, -0.03])
+    sol = five_bar.forward_kinematics(act, q0)
+    np.testing.assert_array_equal(sol.q[five_bar.actuated_v], act)
+    assert sol.residual < 1e-12 and sol.iterations >= 1
+    assert np.linalg.norm(five_bar.residual(sol.q)) == pytest.approx(sol.residual, abs=1e-15)
+
+
+def test_forward_kinematics_rejects_a_wrong_number_of_actuated_values(five_bar):
+    with pytest.raises(ValueError, match=r"expected 2 actuated joint values \(q1, q5\)"):
+        five_bar.forward_kinematics(np.zeros(3))
+
+
+def test_assemble_reports_the_iterations_of_the_projection(five_bar):
+    rng = np.random.default_rng(4)
+    q = five_bar.pose("home") + 0.05 * rng.standard_normal(five_bar.nq)
+    sol = five_bar.assemble(q)
+    np.testing.assert_array_equal(sol.q, five_bar.project_configuration(q))
+    assert sol.iterations >= 2 and sol.residual < 1e-12
+    assert five_bar.assemble(sol.q).iterations == 0  # already assembled

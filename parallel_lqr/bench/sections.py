@@ -1,0 +1,422 @@
+"""Sections 1 to 5 of the benchmarks, on one robot: control law, linearisation,
+gain synthesis, closed-loop simulation, kinematics.
+
+Each section returns a JSON-ready dictionary with its figures and the
+``targets`` it checks (:data:`~parallel_lqr.bench.harness.TARGETS`).
+"""
+
+from __future__ import annotations
+
+import gc
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from parallel_lqr.bench.baselines import (
+    ProximalProjector,
+    pinocchio_constraint_dynamics,
+    pinocchio_constraint_dynamics_derivatives,
+    pinocchio_forward_kinematics,
+    scipy_forward_kinematics,
+    scipy_projection,
+)
+from parallel_lqr.bench.harness import RATE, Settings, measure, ratio, stats, target
+from parallel_lqr.bench.references import law_samples, random_states, swing_reference
+from parallel_lqr.ct import ComputedTorque
+from parallel_lqr.dynamics import Equilibrium
+from parallel_lqr.errors import ParallelLQRError
+from parallel_lqr.integration import rk4_step
+from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.robot import KinematicsSolution, ParallelRobot
+from parallel_lqr.simulation import simulate
+from parallel_lqr.tangent import tangent_basis
+from parallel_lqr.trajectory import Trajectory
+
+__all__ = [
+    "Case",
+    "bench_control_law",
+    "bench_kinematics",
+    "bench_linearisation",
+    "bench_simulation",
+    "bench_synthesis",
+    "case",
+]
+
+_PARTS = ("basis", "linearisation", "riccati")
+"""The parts of a synthesis that TrajectoryLQR times itself."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """What the sections of one robot share."""
+
+    robot: ParallelRobot
+    equilibrium: Equilibrium
+    hold: Trajectory
+    swing: Trajectory | None
+    swing_error: str | None
+
+
+def case(robot: ParallelRobot, settings: Settings) -> Case:
+    eq = robot.equilibrium(robot.default_pose_name())
+    hold = Trajectory.constant(eq.x, eq.u, settings.reference_duration, 1.0 / RATE)
+    try:
+        swing, error = swing_reference(robot, settings.reference_duration), None
+    except ParallelLQRError as exc:
+        swing, error = None, str(exc)
+    return Case(robot, eq, hold, swing, error)
+
+
+def bench_control_law(case: Case, settings: Settings) -> dict[str, Any]:
+    robot = case.robot
+    reference = case.swing if case.swing is not None else case.hold
+    lqr = TrajectoryLQR(robot, reference)
+    ct = ComputedTorque(robot, reference)
+    fixed = FixedPointLQR(robot, case.equilibrium.x, case.equilibrium.u)
+    samples = law_samples(robot, reference, settings.law_samples)
+    eq_x = case.equilibrium.x
+    fixed_samples = [(robot.project_state(eq_x + (x - reference.at(t)[0])), t) for x, t in samples]
+
+    def batch(law: Callable[[np.ndarray, float], np.ndarray], points: list) -> Callable[[], None]:
+        def run() -> None:
+            for x, t in points:
+                law(x, t)
+
+        return run
+
+    n = len(samples)
+    times = measure(
+        {
+            "trajectory_lqr": batch(lqr, samples),
+            "computed_torque": batch(ct, samples),
+            "fixed_point_lqr": batch(fixed, fixed_samples),
+        },
+        settings,
+        dict.fromkeys(("trajectory_lqr", "computed_torque", "fixed_point_lqr"), n),
+    )
+    law_ratio = ratio(times["computed_torque"], times["trajectory_lqr"])
+    lqr_time = float(np.median(times["trajectory_lqr"]))
+    fixed_time = float(np.median(times["fixed_point_lqr"]))
+    return {
+        "reference": reference.meta.get("kind", "hold"),
+        "reference_duration_s": reference.duration,
+        "knots": int(reference.times.size),
+        "samples": n,
+        "timings": {name: stats(values) for name, values in times.items()},
+        "ratios": {"computed_torque/trajectory_lqr": law_ratio},
+        "targets": [
+            target("computed torque / trajectory LQR", law_ratio["median_x"], "law_ratio"),
+            # the limit: the fixed-point law, one product with a stored gain
+            target("trajectory LQR per call [s]", lqr_time, "law_time", limit=fixed_time),
+        ],
+    }
+
+
+def bench_linearisation(case: Case, settings: Settings) -> dict[str, Any]:
+    robot = case.robot
+    dyn = robot.dynamics
+    states = random_states(robot, case.equilibrium, settings.derivative_states)
+    worst = {"g_x": 0.0, "g_u": 0.0, "g_x_tangent": 0.0}
+    for x, u in states:
+        exact, fd = dyn.derivatives(x, u), dyn.finite_difference_derivatives(x, u)
+        basis = tangent_basis(robot.state_constraint_jacobian(x))
+        for key, a, b in (
+            ("g_x", exact.g_x, fd.g_x),
+            ("g_u", exact.g_u, fd.g_u),
+            ("g_x_tangent", exact.g_x @ basis, fd.g_x @ basis),
+        ):
+            worst[key] = max(worst[key], float(np.abs(a - b).max() / np.abs(a).max()))
+
+    def batch(fn: Callable[[np.ndarray, np.ndarray], object]) -> Callable[[], None]:
+        def run() -> None:
+            for x, u in states:
+                fn(x, u)
+
+        return run
+
+    cases: dict[str, Callable[[], None]] = {
+        "exact": batch(dyn.derivatives),
+        "finite_differences": batch(dyn.finite_difference_derivatives),
+        "g": batch(dyn.g),
+    }
+    try:  # Pinocchio's own derivatives (wrong for loops between moving bodies): a cost floor
+        pin_derivatives = pinocchio_constraint_dynamics_derivatives(robot)
+        cases["pin_constraint_dynamics_derivatives"] = batch(
+            lambda x, u: pin_derivatives(x, robot.S @ u)
+        )
+    except (RuntimeError, ValueError):
+        pass
+    n = len(states)
+    times = measure(cases, settings, dict.fromkeys(cases, n))
+    fd_ratio = ratio(times["finite_differences"], times["exact"])
+    fd_time = float(np.median(times["finite_differences"]))
+    limit = (
+        fd_time / float(np.median(times["pin_constraint_dynamics_derivatives"]))
+        if "pin_constraint_dynamics_derivatives" in times
+        else None
+    )
+    return {
+        "states": n,
+        "g_evaluations_per_fd": 2 * (robot.nx + robot.nu) + 1,
+        "timings": {name: stats(values) for name, values in times.items()},
+        "ratios": {"finite_differences/exact": fd_ratio},
+        "max_relative_difference": worst,
+        "targets": [
+            target("finite differences / exact", fd_ratio["median_x"], "fd_ratio", limit=limit)
+        ],
+    }
+
+
+def bench_synthesis(case: Case, settings: Settings) -> dict[str, Any]:
+    robot = case.robot
+    out: dict[str, Any] = {"references": {}, "targets": []}
+    references = [("hold", case.hold)]
+    if case.swing is not None:
+        references.append(("swing", case.swing))
+    for name, reference in references:
+        rounds = []
+        for _ in range(settings.repeats):
+            gc.collect()
+            rounds.append(dict(TrajectoryLQR(robot, reference).result.timings))
+        totals = np.array([r["total"] for r in rounds])
+        entry: dict[str, Any] = {
+            "duration_s": reference.duration,
+            "knots": int(reference.times.size),
+            "total": stats(totals),
+            "parts": {},
+        }
+        for part in ("basis", "linearisation", "riccati", "other"):
+            if part == "other":  # weights, checks, gains: what the three parts leave
+                values = totals - sum(np.array([r[p] for r in rounds]) for p in _PARTS)
+            else:
+                values = np.array([r[part] for r in rounds])
+            entry["parts"][part] = {
+                **stats(values),
+                "share": float(np.median(values / totals)),
+                "per_knot_s": float(np.median(values)) / reference.times.size,
+            }
+        out["references"][name] = entry
+        if robot.name == "five_bar":
+            # every part is a loop over the knots: scale to the 5 s of the target
+            knots_5s = int(round(5.0 * RATE)) + 1
+            scale = knots_5s / reference.times.size
+            note = (
+                None
+                if abs(scale - 1.0) < 1e-9
+                else f"extrapolated linearly in knots from the {reference.duration:g} s reference"
+            )
+            out["targets"].append(
+                target(
+                    f"TrajectoryLQR synthesis on 5 s, {name} reference [s]",
+                    entry["total"]["median_s"] * scale,
+                    "synthesis_time",
+                    note,
+                )
+            )
+    return out
+
+
+def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]:
+    pose = "upright" if "upright" in robot.pose_names else robot.default_pose_name()
+    eq = robot.equilibrium(pose)
+    controller = FixedPointLQR(robot, eq.x, eq.u, rate=RATE)  # designed for the 1 kHz hold
+    rng = np.random.default_rng(2)
+    x0 = robot.project_state(
+        eq.x + np.concatenate([0.01 * rng.standard_normal(robot.nq), np.zeros(robot.nv)])
+    )
+    duration = settings.simulation_duration
+    steps = int(round(duration * RATE))
+    elapsed, drift, projections = [], 0.0, 0
+    simulate(robot, controller, x0, min(duration, 0.05))  # warm-up
+    for _ in range(settings.repeats):
+        gc.collect()
+        start = time.perf_counter()
+        run = simulate(robot, controller, x0, duration, rate=RATE)
+        elapsed.append(time.perf_counter() - start)
+        drift = max(drift, float(run.residuals.max()))
+        projections = int(getattr(run, "projections", steps))
+    elapsed_arr = np.array(elapsed)
+    rtf = duration / elapsed_arr
+
+    # where one step's time goes: the same calls, timed alone at the start state
+    dyn = robot.dynamics
+    u = controller(x0, 0.0)
+    h = 1.0 / RATE
+
+    def field(_t: float, x: np.ndarray) -> np.ndarray:
+        return dyn.g(x, u)
+
+    x1 = rk4_step(field, 0.0, x0, h)
+    parts = measure(
+        {
+            "rk4_step (4 g)": lambda: rk4_step(field, 0.0, x0, h),
+            "g": lambda: dyn.g(x0, u),
+            "project_state": lambda: robot.project_state(x1),
+            "drift_check": lambda: np.linalg.norm(robot.state_constraint(x1)),
+            "controller": lambda: controller(x0, 0.0),
+        },
+        settings,
+    )
+    floor: dict[str, Any] = {}
+    g_ratio = None
+    try:
+        accel = pinocchio_constraint_dynamics(robot)
+        tau = robot.S @ u
+        ours = dyn.g(x0, u)[robot.nq :]
+        # g and one constraintDynamics call, interleaved, for their ratio
+        pair = measure({"cd": lambda: accel(x0, tau), "g": lambda: dyn.g(x0, u)}, settings)
+        floor["pin_constraint_dynamics"] = stats(pair["cd"])
+        floor["g"] = stats(pair["g"])
+        g_ratio = ratio(pair["g"], pair["cd"])
+        floor["g/pin_constraint_dynamics"] = g_ratio
+        floor["max_abs_difference_to_g"] = float(np.abs(accel(x0, tau) - ours).max())
+    except (RuntimeError, ValueError) as exc:  # a closure Pinocchio cannot express
+        floor["error"] = str(exc)
+    per_step = float(np.median(elapsed_arr)) / steps
+    g_time = float(np.median(parts["g"]))
+    floor_time = (
+        floor["pin_constraint_dynamics"]["median_s"] if "pin_constraint_dynamics" in floor else None
+    )
+    law_time = float(np.median(parts["controller"]))
+    breakdown = {name: stats(values) for name, values in parts.items()}
+    accounted = sum(
+        float(np.median(parts[name]))
+        for name in ("rk4_step (4 g)", "project_state", "drift_check", "controller")
+    )
+    out: dict[str, Any] = {
+        "pose": pose,
+        "duration_s": duration,
+        "steps": steps,
+        "rate_hz": RATE,
+        "integrator": "RK4, 1 substep, projection when the drift exceeds its tolerance",
+        "wall_time": stats(elapsed_arr),
+        "real_time_factor": stats(rtf, unit="x"),
+        "per_step_s": per_step,
+        "max_drift": drift,
+        "projections": projections,
+        "step_breakdown": breakdown,
+        "unaccounted_per_step_s": per_step - accounted,
+        "floor": floor,
+        # what the real-time factor would be with only the 4 evaluations of g per step,
+        # and with g replaced by one pin.constraintDynamics call (the rest unchanged)
+        "rtf_bound_g_only": 1.0 / (RATE * 4 * g_time),
+        "rtf_estimate_pinocchio_g": (
+            1.0 / (RATE * (per_step - 4 * (g_time - floor_time)))
+            if floor_time is not None
+            else None
+        ),
+        # the limit: 4 constraintDynamics calls and one law evaluation per step, nothing else
+        "rtf_limit": (
+            1.0 / (RATE * (4 * floor_time + law_time)) if floor_time is not None else None
+        ),
+        "targets": [],
+    }
+    if robot.name == "five_bar":
+        out["targets"].append(
+            target(
+                "closed-loop real-time factor",
+                out["real_time_factor"]["median_x"],
+                "real_time_factor",
+                limit=out["rtf_limit"],
+            )
+        )
+        if g_ratio is not None:
+            out["targets"].append(
+                target("g / pin.constraintDynamics", g_ratio["median_x"], "g_ratio", limit=1.0)
+            )
+    return out
+
+
+def bench_kinematics(robot: ParallelRobot, settings: Settings) -> dict[str, Any]:
+    rng = np.random.default_rng(3)
+    q0 = robot.pose()
+    n = settings.kinematics_samples
+    starts = [q0 + 0.05 * rng.standard_normal(robot.nq) for _ in range(n)]
+    projector = ProximalProjector.for_robot(robot)
+
+    projection_methods: dict[str, Callable[[np.ndarray], KinematicsSolution]] = {
+        "package": robot.assemble,
+        "scipy_least_squares": lambda q: scipy_projection(robot, q),
+        "pinocchio_proximal": lambda q: projector.solve(q),
+    }
+    projection = _compare_solvers(projection_methods, starts, settings)
+    _distances(projection, "package")
+
+    actuated = [q0[robot.actuated_v] + 0.05 * rng.standard_normal(robot.nu) for _ in range(n)]
+    fk_methods: dict[str, Callable[[np.ndarray], KinematicsSolution]] = {
+        "package_gauss_newton": lambda a: robot.forward_kinematics(a, q0),
+        "scipy_least_squares": lambda a: scipy_forward_kinematics(robot, a, q0),
+        "pinocchio_proximal_reduced": lambda a: pinocchio_forward_kinematics(robot, a, q0),
+    }
+    fk = _compare_solvers(fk_methods, actuated, settings)
+    _distances(fk, "package_gauss_newton")
+    # the reduction alone, to split the Pinocchio figure
+    locked = [robot.model.getJointId(name) for name in robot.actuated_names]
+    reduce_times = measure(
+        {
+            "reduce": lambda: ProximalProjector.for_robot(
+                robot, pin.buildReducedModel(robot.model, locked, q0)
+            )
+        },
+        settings,
+    )["reduce"]
+    fk["pinocchio_proximal_reduced"]["model_reduction"] = stats(reduce_times)
+    return {
+        "samples": n,
+        "perturbation_rad": 0.05,
+        "tolerance": 1e-12,
+        "projection": projection,
+        "forward_kinematics": fk,
+        "targets": [],
+    }
+
+
+def _compare_solvers(
+    methods: Mapping[str, Callable[[np.ndarray], KinematicsSolution]],
+    inputs: list[np.ndarray],
+    settings: Settings,
+) -> dict[str, dict[str, Any]]:
+    out: dict[str, dict[str, Any]] = {}
+    for name, fn in methods.items():
+        try:
+            sols = [fn(p) for p in inputs]
+        except (ParallelLQRError, RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+            out[name] = {"error": str(exc)}
+            continue
+        out[name] = {
+            "solutions": sols,
+            "iterations_mean": float(np.mean([s.iterations for s in sols])),
+            "max_residual": float(max(s.residual for s in sols)),
+        }
+
+    def batch(fn: Callable[[np.ndarray], KinematicsSolution]) -> Callable[[], None]:
+        def run() -> None:
+            for p in inputs:
+                fn(p)
+
+        return run
+
+    ok = [name for name in methods if "error" not in out[name]]
+    times = measure(
+        {name: batch(methods[name]) for name in ok},
+        settings,
+        dict.fromkeys(ok, len(inputs)),
+    )
+    for name in ok:
+        out[name]["time"] = stats(times[name])
+    return out
+
+
+def _distances(results: dict[str, dict[str, Any]], reference: str) -> None:
+    """Max |q - q_reference| over samples, then drop the solutions (not JSON)."""
+    ref = results[reference].get("solutions")
+    for entry in results.values():
+        sols = entry.pop("solutions", None)
+        if sols is not None and ref is not None:
+            entry[f"max_distance_to_{reference}"] = float(
+                max(np.abs(s.q - r.q).max() for s, r in zip(sols, ref, strict=True))
+            )
