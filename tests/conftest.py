@@ -1,8 +1,14 @@
-"""Shared fixtures: the five-bar, and generated spatial mechanisms for other loop types."""
+"""Shared fixtures: the five-bar, generated spatial mechanisms for other loop types, a
+headless Chromium, and a check that no meshcat server outlives the suite."""
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -11,8 +17,47 @@ import yaml
 
 from parallel_lqr import ParallelRobot, load_robot
 
+from .helpers import CHROMEDRIVER, CHROMIUM, CHROMIUM_FLAGS
+
 ROOT = Path(__file__).resolve().parents[1]
 FIVE_BAR = ROOT / "robots" / "five_bar" / "five_bar.yaml"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def no_meshcat_server_outlives_the_suite() -> Iterator[None]:
+    """Every meshcat server a test started is stopped by the end of the session."""
+    yield
+    from parallel_lqr.viewer.process import running_servers, stop_all_servers
+
+    left = running_servers()
+    stop_all_servers()
+    assert not left, f"meshcat servers left running by the tests (pids {left})"
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    if not CHROMIUM.exists() or not CHROMEDRIVER.exists():
+        reason = f"needs {CHROMIUM} and {CHROMEDRIVER} (Debian: apt-get install chromium chromium-driver)"
+        if os.environ.get("PARALLEL_LQR_REQUIRE_BROWSER"):  # CI: the browser tests must run
+            pytest.fail(reason)
+        pytest.skip(reason)
+    webdriver = pytest.importorskip("selenium.webdriver", reason="needs selenium")
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+
+    profile = tempfile.mkdtemp(prefix="parallel_lqr_chromium_")
+    options = Options()
+    options.binary_location = str(CHROMIUM)
+    for flag in [*CHROMIUM_FLAGS, f"--user-data-dir={profile}"]:
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=options)
+    driver.set_script_timeout(30)
+    try:
+        yield driver
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")

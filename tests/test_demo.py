@@ -14,7 +14,7 @@ import pytest
 from parallel_lqr.demo import run_demo
 
 from .conftest import FIVE_BAR
-from .test_viewer import browser, pixel_counts, screenshot, seek, wait_for_scene  # noqa: F401
+from .helpers import listening_addresses, pixel_counts, screenshot, seek, wait_for_scene
 
 THROW = FIVE_BAR.parent / "throw.npz"
 
@@ -48,7 +48,7 @@ def test_demo_case_b_lqr_tracks_and_ct_loses_the_throw(demo):
     assert (out / "case_b.html").stat().st_size > 0 and (out / "case_b_ct.html").stat().st_size > 0
 
 
-def test_demo_animation_draws_the_robot_in_chromium(demo, browser):  # noqa: F811
+def test_demo_animation_draws_the_robot_in_chromium(demo, browser):
     out, _ = demo
     browser.get((out / "case_a_lqr.html").as_uri())
     wait_for_scene(browser)
@@ -95,6 +95,12 @@ def test_view_serves_on_loopback(tmp_path):
     finally:
         proc.terminate()
         proc.wait(timeout=10)
+    # SIGTERM ends `view` without its cleanup: the server stops when its stdin closes
+    port = int(match.group(1).rsplit(":", 1)[1].split("/")[0])
+    deadline = time.monotonic() + 10
+    while listening_addresses(port) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert listening_addresses(port) == []
 
 
 def test_view_writes_html_of_a_run(tmp_path, demo):

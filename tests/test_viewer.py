@@ -9,13 +9,12 @@ Those tests skip when Chromium, its driver or selenium is missing.
 from __future__ import annotations
 
 import base64
-import io
-import os
 import re
-import shutil
-import tempfile
+import signal
+import subprocess
+import sys
+import time
 import urllib.request
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -26,31 +25,23 @@ import umsgpack
 
 from parallel_lqr.errors import ViewerError
 from parallel_lqr.viewer import RobotViewer, load_visual_model
+from parallel_lqr.viewer.process import running_servers
+
+from .helpers import (
+    SCENE,
+    link_rgb,
+    listening_addresses,
+    pixel_counts,
+    screenshot,
+    seek,
+    severe_console_messages,
+    wait_for_scene,
+)
 
 FIVE_BAR_URDF = Path(__file__).resolve().parents[1] / "robots" / "five_bar" / "five_bar.urdf"
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMEDRIVER = Path("/usr/bin/chromedriver")
-# Headless, offline and with software WebGL: SwiftShader through ANGLE, opted in
-# explicitly (Chromium's silent fallback to it is deprecated).
-CHROMIUM_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--no-first-run",
-    "--disable-sync",
-    "--disable-quic",
-    "--no-proxy-server",
-    "--use-gl=angle",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--window-size=1000,800",
-]
 # Model joint order q1, q2, q5, q4: E at about (0, 1.5) m, elbows outward.
 HOME = np.array([1.98, -1.45, 1.16, 1.45])
 ORANGE = (0.9, 0.45, 0.1)  # right_proximal in the URDF
-SCENE = ["meshcat", "parallel_lqr"]
 
 
 class FiveBar(NamedTuple):
@@ -72,32 +63,6 @@ def five_bar() -> FiveBar:
     )
 
 
-@pytest.fixture(scope="module")
-def browser() -> Iterator[Any]:
-    if not CHROMIUM.exists() or not CHROMEDRIVER.exists():
-        reason = f"needs {CHROMIUM} and {CHROMEDRIVER} (Debian: apt-get install chromium chromium-driver)"
-        if os.environ.get("PARALLEL_LQR_REQUIRE_BROWSER"):  # CI: the browser tests must run
-            pytest.fail(reason)
-        pytest.skip(reason)
-    webdriver = pytest.importorskip("selenium.webdriver", reason="needs selenium")
-    from selenium.webdriver.chrome.options import Options
-    from selenium.webdriver.chrome.service import Service
-
-    profile = tempfile.mkdtemp(prefix="parallel_lqr_chromium_")
-    options = Options()
-    options.binary_location = str(CHROMIUM)
-    for flag in [*CHROMIUM_FLAGS, f"--user-data-dir={profile}"]:
-        options.add_argument(flag)
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=options)
-    driver.set_script_timeout(30)
-    try:
-        yield driver
-    finally:
-        driver.quit()
-        shutil.rmtree(profile, ignore_errors=True)
-
-
 def scripted_motion(n: int = 6) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """A short, smooth motion about HOME: times [s], qs, forces [N], singularity."""
     times = np.linspace(0.0, 1.0, n)
@@ -106,65 +71,6 @@ def scripted_motion(n: int = 6) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
     forces[2:4] = [10.0, 5.0, 0.0]
     singularity = np.linspace(0.3, 0.0, n)  # ends at a forward singularity
     return times, qs, forces, singularity
-
-
-def wait_for_scene(driver: Any, animated: bool = True) -> None:
-    """Wait until the page has built the robot (and loaded its animation)."""
-    from selenium.webdriver.support.ui import WebDriverWait
-
-    link = [*SCENE, "robot", "visuals", "right_proximal_0", "<object>"]
-    script = (
-        "return typeof viewer !== 'undefined'"
-        " && viewer.scene_tree.find(arguments[0]).object.type === 'Mesh'"
-        + (" && viewer.animator.actions.length > 0;" if animated else ";")
-    )
-    WebDriverWait(driver, 60).until(lambda d: d.execute_script(script, link))
-
-
-def seek(driver: Any, t: float) -> None:
-    """Pause the animation at ``t`` [s] and wait until that frame is on screen."""
-    driver.execute_script("viewer.animator.pause(); viewer.animator.seek(arguments[0]);", t)
-    driver.execute_async_script(
-        "const done = arguments[arguments.length - 1];"
-        "requestAnimationFrame(() => requestAnimationFrame(() => done(true)));"
-    )
-
-
-def link_rgb(driver: Any, geometry: str) -> np.ndarray:
-    path = [*SCENE, "robot", "visuals", geometry, "<object>"]
-    rgb = driver.execute_script(
-        "const c = viewer.scene_tree.find(arguments[0]).object.material.color;"
-        "return [c.r, c.g, c.b];",
-        path,
-    )
-    return np.array(rgb)
-
-
-def screenshot(driver: Any) -> np.ndarray:
-    from PIL import Image
-
-    image = Image.open(io.BytesIO(driver.get_screenshot_as_png())).convert("RGB")
-    return np.asarray(image).astype(int)
-
-
-def pixel_counts(img: np.ndarray) -> dict[str, int]:
-    """Pixels of the robot's colours; meshcat's background is blue, its grid grey."""
-    r, g, b = img[..., 0], img[..., 1], img[..., 2]
-    return {
-        "orange": int(np.sum((r > 150) & (g > 60) & (g < 160) & (b < 90) & (r - g > 60))),
-        "yellow": int(np.sum((r > 170) & (g > 140) & (b < 110) & (r - g < 80))),
-        "red": int(np.sum((r > 120) & (g < 70) & (b < 70))),
-        "magenta": int(np.sum((r > 180) & (g < 90) & (b > 100) & (b < 230))),  # force arrow
-    }
-
-
-def severe_console_messages(driver: Any) -> list[str]:
-    """Errors logged by the page (the browser's own favicon request aside)."""
-    return [
-        e["message"]
-        for e in driver.get_log("browser")
-        if e["level"] == "SEVERE" and "favicon.ico" not in e["message"]
-    ]
 
 
 # ------------------------------------------------------------------------- HTML export
@@ -258,21 +164,6 @@ def test_displayed_pose_near_a_singularity_is_tinted_toward_red(
 
 
 # ------------------------------------------------------------------------- live server
-
-
-def listening_addresses(port: int) -> list[str]:
-    """Local addresses of the TCP sockets listening on ``port``, from /proc/net."""
-    found = []
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        path = Path(table)
-        if not path.exists():
-            continue
-        for line in path.read_text().splitlines()[1:]:
-            fields = line.split()
-            address, _, hex_port = fields[1].partition(":")
-            if fields[3] == "0A" and int(hex_port, 16) == port:  # 0A = LISTEN
-                found.append(address)
-    return found
 
 
 def test_live_server_answers_on_loopback_only(five_bar: FiveBar) -> None:
@@ -463,3 +354,73 @@ def test_resampled_animation_keys_sit_at_the_given_rate(offline: RobotViewer) ->
     offline.animate(2.0 * times, qs, singularity=singularity, fps=7.0)
     expected = np.arange(15) / 7.0  # 0 to 2 s at 7 frames per second
     np.testing.assert_allclose(animation_key_times(offline.static_html()), expected, atol=1e-12)
+
+
+# ------------------------------------------------------------------------- server process
+
+
+def process_gone(pid: int) -> bool:
+    """True once ``pid`` has exited (a zombie waiting to be reaped counts as gone)."""
+    stat = Path(f"/proc/{pid}/stat")
+    try:
+        return stat.read_text().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except (FileNotFoundError, ProcessLookupError):
+        return True
+
+
+def wait_until_gone(pid: int, timeout: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while not process_gone(pid):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+def test_server_module_serves_on_loopback_and_stops_at_the_end_of_its_input() -> None:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "parallel_lqr.viewer.server", "--exit-on-eof"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        zmq_line, web_line = proc.stdout.readline(), proc.stdout.readline()
+        assert re.fullmatch(r"zmq_url=tcp://127\.0\.0\.1:\d+\n", zmq_line), zmq_line
+        assert re.fullmatch(r"web_url=http://127\.0\.0\.1:\d+/static/\n", web_line), web_line
+        proc.stdin.close()
+        assert proc.wait(timeout=10) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_closing_a_viewer_stops_its_server(five_bar: FiveBar) -> None:
+    viewer = RobotViewer(five_bar.model, five_bar.visual_model, server=True)
+    (pid,) = running_servers()
+    viewer.close()
+    assert process_gone(pid)
+    assert running_servers() == []
+
+
+def test_server_does_not_outlive_a_killed_viewer_process() -> None:
+    # A process that starts a server and is then killed with SIGKILL: no atexit, no
+    # close; the server sees its stdin end and stops.
+    script = (
+        "from parallel_lqr.viewer.process import start_server\n"
+        "proc, _, _ = start_server(30.0)\n"
+        "print(proc.pid, flush=True)\n"
+        "import time; time.sleep(60)\n"
+    )
+    parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        server_pid = int(parent.stdout.readline())
+        assert not process_gone(server_pid)
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=10)
+        assert wait_until_gone(server_pid), f"server {server_pid} outlived its viewer process"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait()

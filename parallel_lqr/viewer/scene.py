@@ -1,4 +1,4 @@
-"""3-D viewer of parallel robots in meshcat: poses, loop closures, animations.
+"""The meshcat scene of a robot: its links, loop-closure points, paths and forces.
 
 The robot geometry is drawn by Pinocchio's :class:`pinocchio.visualize.MeshcatVisualizer`.
 On top of it, :class:`RobotViewer` draws
@@ -11,63 +11,33 @@ On top of it, :class:`RobotViewer` draws
 
 Animations are meshcat animations (:class:`meshcat.animation.Animation`): they play in
 real time in the browser, with meshcat's play / pause / reset / time-scrubber controls.
-
-Two modes
----------
-``server=True``
-    Starts meshcat's zmq + HTTP server as a child process, bound to the loopback
-    interface only (127.0.0.1).  meshcat 0.3.2's own ``meshcat.Visualizer()`` binds its
-    zmq socket to 127.0.0.1 but its HTTP / websocket server to *every* interface
-    (``tornado.web.Application.listen(port)`` with no address), although it prints a
-    127.0.0.1 URL; the server started here passes the address explicitly.
-``server=False``
-    No process, no port: the scene is only recorded in memory, for
-    :meth:`RobotViewer.static_html` and :meth:`RobotViewer.save_html`.
-
-In both modes the standalone HTML is built here from the recorded scene, with meshcat's
-own JavaScript bundle inlined: it opens from a file with no server and no network.
+The scene is recorded (:mod:`parallel_lqr.viewer.recording`) for standalone HTML, and
+sent to a loopback server (:mod:`parallel_lqr.viewer.server`) when there is one.
 """
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import io
-import os
-import selectors
 import subprocess
-import sys
-import tempfile
-import time
 import weakref
-import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import meshcat
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
-import umsgpack  # meshcat's wire format (u-msgpack-python, a meshcat dependency)
 from meshcat.animation import Animation
-from meshcat.servers.tree import SceneTree, find_node, walk
 from numpy.typing import ArrayLike, NDArray
 from pinocchio.visualize import MeshcatVisualizer
-from yourdfpy import filename_handler_magic
 
-from parallel_lqr.description import resolve_package_path
 from parallel_lqr.errors import ViewerError
-
-if TYPE_CHECKING:
-    from parallel_lqr.robot import ParallelRobot
-
-__all__ = ["RobotViewer", "load_visual_model"]
-
-# meshcat's JavaScript bundle (what meshcat.servers.zmqserver.VIEWER_ROOT points to;
-# importing that module here would pull in its server stack for nothing).
-_BUNDLE = Path(meshcat.__file__).resolve().parent / "viewer" / "dist" / "main.min.js"
+from parallel_lqr.viewer.process import start_server, stop_server
+from parallel_lqr.viewer.recording import SceneRecorder
+from parallel_lqr.viewer.resample import resample
 
 #: Colour that links blend toward at a forward singularity (RGB in [0, 1]).
 SINGULAR_RGB: tuple[float, float, float] = (1.0, 0.0, 0.0)
@@ -81,305 +51,12 @@ _CAMERA = "/Cameras/default/rotated/<object>"  # meshcat's camera node
 _TINY = 1e-6  # [m] length given to hidden arrows: a zero scale makes a singular matrix
 
 
-# --------------------------------------------------------------------------------------
-# Visual model
-# --------------------------------------------------------------------------------------
-
-
-def load_visual_model(urdf_path: str | Path, model: pin.Model) -> pin.GeometryModel:
-    """Build the visual geometry model of ``model`` from its URDF.
-
-    Mesh file names (``package://pkg/...``, ``file://...``, relative or absolute) are
-    resolved first as installed packages (:func:`parallel_lqr.description.resolve_package_path`:
-    ROS_PACKAGE_PATH, then the ``cmeel.prefix/share`` of wheels such as
-    example-robot-data), then with yourdfpy's rules
-    (:func:`yourdfpy.filename_handler_magic`): after dropping ``package://pkg/``,
-    relative to the URDF's folder, then to each folder above it.  Every visual mesh
-    must resolve to an existing file.
-
-    Parameters
-    ----------
-    urdf_path:
-        The URDF file that ``model`` was built from.
-    model:
-        The kinematic model whose joints the visuals are attached to.
-
-    Returns
-    -------
-    pinocchio.GeometryModel
-        The visual geometries, with absolute mesh paths.
-
-    Raises
-    ------
-    ViewerError
-        If the URDF cannot be read, a mesh file cannot be found (the message names the
-        URDF and every missing mesh, as written in the URDF), or Pinocchio rejects the
-        geometry.
-    """
-    path = Path(urdf_path)
-    if not path.is_file():
-        raise ViewerError(f"URDF file not found: {path}")
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise ViewerError(f"{path}: not a well-formed URDF: {exc}") from exc
-
-    missing: list[str] = []
-    for visual in root.iter("visual"):
-        for mesh in visual.iter("mesh"):
-            name = mesh.get("filename", "")
-            found = resolve_package_path(name) if name.startswith("package://") else None
-            resolved = str(found) if found else filename_handler_magic(name, dir=str(path.parent))
-            if not name or not os.path.isfile(resolved):
-                missing.append(name)
-            else:
-                mesh.set("filename", str(Path(resolved).resolve()))
-    if missing:
-        listed = ", ".join(repr(m) for m in missing)
-        raise ViewerError(
-            f"{path}: cannot find mesh file(s) {listed} (looked in the installed packages, "
-            f"then relative to {path.parent} and the folders above it, package:// prefix "
-            "dropped)"
-        )
-    try:
-        return pin.buildGeomFromUrdfString(
-            model, ET.tostring(root, encoding="unicode"), pin.GeometryType.VISUAL
-        )
-    except (RuntimeError, ValueError) as exc:
-        raise ViewerError(f"{path}: Pinocchio cannot build the visual model: {exc}") from exc
-
-
-# --------------------------------------------------------------------------------------
-# Scene recording and the loopback server
-# --------------------------------------------------------------------------------------
-
-_HTML_TEMPLATE = """<!DOCTYPE html>
-<html>
-<head>
-<meta charset="utf-8">
-<title>{title}</title>
-<style>
-body {{ margin: 0; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-</style>
-</head>
-<body>
-<div id="meshcat-pane"></div>
-<script>
-{bundle}
-</script>
-<script>
-var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-function parallel_lqr_command(b64) {{
-    var s = atob(b64);
-    var bytes = new Uint8Array(s.length);
-    for (var i = 0; i < s.length; i++) {{ bytes[i] = s.charCodeAt(i); }}
-    viewer.handle_command_bytearray(bytes);
-}}
-{commands}
-</script>
-</body>
-</html>
-"""
-
-
-class _SceneRecorder:
-    """A meshcat window that keeps the scene, and forwards to a server if given one.
-
-    ``meshcat.Visualizer(window=...)`` accepts any object with this interface.  The
-    scene is kept in the same tree as meshcat's server keeps (last object, transform
-    and animation per path, properties in order), so the static HTML shows what a
-    browser connected to the server shows.
-    """
-
-    def __init__(self, upstream: Any | None = None) -> None:
-        self.upstream = upstream
-        self.tree = SceneTree()
-
-    @property
-    def web_url(self) -> str | None:
-        return None if self.upstream is None else str(self.upstream.web_url)
-
-    def send(self, command: Any) -> None:
-        data = command.lower()
-        packed = umsgpack.packb(data)
-        kind = data["type"]
-        path = [p for p in str(data.get("path", "")).split("/") if p]
-        if kind == "set_object":
-            node = find_node(self.tree, path)
-            node.object = packed
-            node.properties = []
-        elif kind == "set_transform":
-            find_node(self.tree, path).transform = packed
-        elif kind == "set_property":
-            find_node(self.tree, path).properties.append(packed)
-        elif kind == "set_animation":
-            find_node(self.tree, path).animation = packed if data["animations"] else None
-        elif kind == "delete":
-            if path:
-                parent = find_node(self.tree, path[:-1])
-                parent.pop(path[-1], None)
-            else:
-                self.tree = SceneTree()
-        if self.upstream is not None:
-            self.upstream.send(command)
-
-    def commands(self) -> list[bytes]:
-        """The scene as msgpack commands, animations last.
-
-        A meshcat animation binds its tracks when it starts; an animation replayed
-        before the objects it drives (meshcat keeps it at the root of the tree, which
-        is walked first) would drive placeholders instead.
-        """
-        scene: list[bytes] = []
-        animations: list[bytes] = []
-        for node in walk(self.tree):
-            if node.object is not None:
-                scene.append(node.object)
-            scene.extend(node.properties)
-            if node.transform is not None:
-                scene.append(node.transform)
-            if node.animation is not None:
-                animations.append(node.animation)
-        return scene + animations
-
-    def get_scene(self) -> str:
-        bundle = _BUNDLE.read_text(encoding="utf-8")
-        commands = "\n".join(
-            f'parallel_lqr_command("{base64.b64encode(c).decode("ascii")}");'
-            for c in self.commands()
-        )
-        return _HTML_TEMPLATE.format(title="parallel_lqr", bundle=bundle, commands=commands)
-
-    def wait(self) -> str:
-        if self.upstream is None:
-            raise ViewerError("an offline viewer (server=False) has no browser to wait for")
-        return str(self.upstream.wait())
-
-
-# Runs in the child process (python -c), so it imports nothing from parallel_lqr.
-_SERVER_SCRIPT = r"""
-import tornado.web
-from meshcat.servers import zmqserver
-from meshcat.servers.tree import walk
-
-
-class LoopbackApplication(tornado.web.Application):
-    # meshcat calls listen(port) with no address, which binds every interface.
-    def listen(self, port, address=None, **kwargs):
-        return super().listen(port, "127.0.0.1", **kwargs)
-
-
-class LoopbackBridge(zmqserver.ZMQWebSocketBridge):
-    def make_app(self):
-        return LoopbackApplication([
-            (r"/static/(.*)", zmqserver.StaticFileHandlerNoCache,
-             {"path": zmqserver.VIEWER_ROOT, "default_filename": zmqserver.VIEWER_HTML}),
-            (r"/", zmqserver.WebSocketHandler, {"bridge": self}),
-        ])
-
-    # A browser that connects late gets the animation after the objects it drives.
-    def send_scene(self, websocket):
-        animations = []
-        for node in walk(self.tree):
-            if node.object is not None:
-                websocket.write_message(node.object, binary=True)
-            for p in node.properties:
-                websocket.write_message(p, binary=True)
-            if node.transform is not None:
-                websocket.write_message(node.transform, binary=True)
-            if node.animation is not None:
-                animations.append(node.animation)
-        for a in animations:
-            websocket.write_message(a, binary=True)
-
-
-bridge = LoopbackBridge(host="127.0.0.1")
-print("zmq_url=" + bridge.zmq_url, flush=True)
-print("web_url=" + bridge.web_url, flush=True)
-bridge.run()
-"""
-
-
-def _start_loopback_server(timeout: float) -> tuple[subprocess.Popen[bytes], str, str]:
-    """Start a meshcat server bound to 127.0.0.1; return it with its zmq and web URLs."""
-    env = dict(os.environ)
-    # Like meshcat's own launcher: let the child find meshcat even if it was put on
-    # sys.path by hand.
-    paths = [str(Path(meshcat.__file__).resolve().parents[1])]
-    if env.get("PYTHONPATH"):
-        paths.append(env["PYTHONPATH"])
-    env["PYTHONPATH"] = os.pathsep.join(paths)
-    stderr = tempfile.TemporaryFile()
-    proc = subprocess.Popen(
-        [sys.executable, "-u", "-c", _SERVER_SCRIPT],
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.PIPE,
-        stderr=stderr,
-        env=env,
-        start_new_session=True,
-    )
-    assert proc.stdout is not None
-    # Read the raw pipe: a buffered readline could swallow both lines while select()
-    # waits for more.
-    fd = proc.stdout.fileno()
-    urls: dict[str, str] = {}
-    pending = b""
-    deadline = time.monotonic() + timeout
-    with selectors.DefaultSelector() as selector:
-        selector.register(fd, selectors.EVENT_READ)
-        while len(urls) < 2:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0 or not selector.select(remaining):
-                break
-            chunk = os.read(fd, 4096)
-            if not chunk:  # the server exited
-                break
-            pending += chunk
-            *lines, pending = pending.split(b"\n")
-            for line in lines:
-                key, _, value = line.decode("utf-8", "replace").strip().partition("=")
-                if key in ("zmq_url", "web_url"):
-                    urls[key] = value
-    if len(urls) < 2:
-        _stop_server(proc)
-        stderr.seek(0)
-        err = stderr.read().decode("utf-8", "replace").strip()
-        stderr.close()
-        raise ViewerError(
-            f"the meshcat server did not start (exit code {proc.returncode}, "
-            f"waited up to {timeout:g} s): {err or 'no output'}"
-        )
-    stderr.close()
-    return proc, urls["zmq_url"], urls["web_url"]
-
-
-def _stop_server(proc: subprocess.Popen[bytes] | None) -> None:
-    if proc is None:
-        return
-    if proc.stdout is not None:
-        proc.stdout.close()
-    if proc.poll() is not None:
-        return
-    proc.terminate()
-    try:
-        proc.wait(timeout=5.0)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
-
-
-def _close(recorder: _SceneRecorder, proc: subprocess.Popen[bytes] | None) -> None:
+def _close(recorder: SceneRecorder, proc: subprocess.Popen[bytes] | None) -> None:
     window = recorder.upstream
     if window is not None:
         window.zmq_socket.close(linger=0)
         recorder.upstream = None
-    _stop_server(proc)
-
-
-# --------------------------------------------------------------------------------------
-# The viewer
-# --------------------------------------------------------------------------------------
+    stop_server(proc)
 
 
 class RobotViewer:
@@ -454,15 +131,15 @@ class RobotViewer:
         self._proc: subprocess.Popen[bytes] | None = None
         upstream = None
         if server:
-            self._proc, zmq_url, _ = _start_loopback_server(server_timeout)
+            self._proc, zmq_url, _ = start_server(server_timeout)
             try:
                 # meshcat prints the URL; url() gives it to whoever wants it.
                 with contextlib.redirect_stdout(io.StringIO()):
                     upstream = meshcat.Visualizer(zmq_url=zmq_url).window
             except Exception as exc:
-                _stop_server(self._proc)
+                stop_server(self._proc)
                 raise ViewerError(f"cannot connect to the meshcat server: {exc}") from exc
-        self._recorder = _SceneRecorder(upstream)
+        self._recorder = SceneRecorder(upstream)
         self._finalizer = weakref.finalize(self, _close, self._recorder, self._proc)
         self._vis = meshcat.Visualizer(window=self._recorder)
         self._root = self._vis["parallel_lqr"]
@@ -662,7 +339,7 @@ class RobotViewer:
                 path_points[i] = self._data.oMf[self.end_effector_frame].translation
 
         if fps is not None:
-            t, q, f, s = self._resample(t, q, f, s, float(fps))
+            t, q, f, s = resample(self.model, t, q, float(fps), f, s)
 
         self.display(q[0], None if s is None else float(s[0]))
         if path_points is not None:
@@ -795,34 +472,6 @@ class RobotViewer:
             raise ViewerError(f"forces must be finite, with shape ({n}, 3); got {fv.shape}")
         return fv
 
-    def _resample(
-        self,
-        t: NDArray[np.float64],
-        q: NDArray[np.float64],
-        f: NDArray[np.float64] | None,
-        s: NDArray[np.float64] | None,
-        fps: float,
-    ) -> tuple[
-        NDArray[np.float64],
-        NDArray[np.float64],
-        NDArray[np.float64] | None,
-        NDArray[np.float64] | None,
-    ]:
-        tr = t[0] + np.arange(int(np.floor((t[-1] - t[0]) * fps)) + 1) / fps
-        if t[-1] - tr[-1] > 1e-9:
-            tr = np.append(tr, t[-1])
-        idx = np.clip(np.searchsorted(t, tr, side="right") - 1, 0, max(t.size - 2, 0))
-        qr = np.empty((tr.size, q.shape[1]))
-        for j, (i, tj) in enumerate(zip(idx, tr, strict=True)):
-            if t.size == 1:
-                qr[j] = q[0]
-                continue
-            alpha = float(np.clip((tj - t[i]) / (t[i + 1] - t[i]), 0.0, 1.0))
-            qr[j] = pin.interpolate(self.model, q[i], q[i + 1], alpha)
-        fr = None if f is None else np.column_stack([np.interp(tr, t, f[:, c]) for c in range(3)])
-        sr = None if s is None else np.interp(tr, t, s)
-        return tr, qr, fr, sr
-
     @staticmethod
     def _colourable(g: pin.GeometryObject) -> bool:
         # The fixed base never nears a singularity; Collada meshes bring their own
@@ -884,80 +533,3 @@ class RobotViewer:
             vis["force/shaft"].set_property("scale", "vector3", [1.0, shaft, 1.0])
             vis["force/head"].set_property("position", "vector3", [0.0, shaft + head / 2.0, 0.0])
             vis["force/head"].set_property("scale", "vector3", [k, k, k])
-
-
-# ---------------------------------------------------------------- for robots
-
-
-def robot_viewer(robot: ParallelRobot, *, server: bool = False) -> RobotViewer:
-    """A :class:`RobotViewer` for a loaded robot: its URDF visuals, closures and end effector.
-
-    Scaled to the robot at its first pose: the camera stands back by 1.7 times the
-    farthest frame from the origin, and links turn red as the singularity measure
-    falls below a quarter of its value there (0.1 when that value is not finite).
-    """
-    visual = load_visual_model(robot.description.urdf, robot.model)
-    closures = [(c.frame_a, c.frame_b) for c in robot.closures]
-    q = robot.pose()
-    pin.framesForwardKinematics(robot.model, robot.data, q)
-    extent = max(0.3, max(float(np.linalg.norm(m.translation)) for m in robot.data.oMf))
-    measure = robot.singularity_measure(q)
-    threshold = 0.25 * measure if np.isfinite(measure) and measure > 1e-9 else 0.1
-    return RobotViewer(
-        robot.model,
-        visual,
-        closures,
-        robot.end_effector,
-        server=server,
-        singularity_threshold=threshold,
-        camera_position=(0.0, -1.7 * extent, 0.5 * extent),
-    )
-
-
-def viewer_singularity(robot: ParallelRobot, q: ArrayLike) -> float:
-    """The robot's forward-singularity measure, kept finite for colouring (no passive
-    joint or no loop: ``inf``, drawn as far from any singularity)."""
-    return min(robot.singularity_measure(np.asarray(q, dtype=float)), 1e3)
-
-
-def animate_states(
-    viewer: RobotViewer,
-    robot: ParallelRobot,
-    times: ArrayLike,
-    states: ArrayLike,
-    *,
-    forces: ArrayLike | None = None,
-    fps: float = 30.0,
-) -> None:
-    """Animate a run or a trajectory at ``fps`` frames per second of its own samples.
-
-    Samples are picked (not interpolated), so every frame is an exact state of
-    the record; links are coloured by the forward-singularity measure.
-    """
-    t = np.asarray(times, dtype=float)
-    x = np.asarray(states, dtype=float)
-    grid = np.arange(t[0], t[-1], 1.0 / fps)
-    idx = np.unique(np.append(np.searchsorted(t, grid), t.size - 1))
-    idx = idx[idx < t.size]
-    qs = x[idx, : robot.nq]
-    singular = np.array([viewer_singularity(robot, q) for q in qs])
-    f = None if forces is None else np.asarray(forces, dtype=float)[idx]
-    viewer.animate(t[idx], qs, forces=f, singularity=singular)
-
-
-def write_animation(
-    robot: ParallelRobot,
-    times: ArrayLike,
-    states: ArrayLike,
-    path: str | Path,
-    *,
-    forces: ArrayLike | None = None,
-    fps: float = 30.0,
-) -> Path:
-    """Standalone HTML animation (no server, no network) of a run or a trajectory."""
-    viewer = robot_viewer(robot, server=False)
-    try:
-        animate_states(viewer, robot, times, states, forces=forces, fps=fps)
-        return viewer.save_html(path)
-    finally:
-        viewer.close()
