@@ -81,6 +81,7 @@ nav:
       - parallel_lqr.robot: api/robot.md
       - parallel_lqr.dynamics: api/dynamics.md
       - parallel_lqr.tangent: api/tangent.md
+      - parallel_lqr.singularities: api/singularities.md
       - parallel_lqr.lqr: api/lqr.md
       - parallel_lqr.trajectory: api/trajectory.md
       - parallel_lqr.ct: api/ct.md

@@ -100,6 +100,26 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_plan)
 
+    p = sub.add_parser(
+        "singularities",
+        help="find forward-singular poses of a robot",
+        description="Search the configuration manifold for forward singularities (Phi_r "
+        "loses rank): descend the singularity measure from the named poses and random "
+        "assembled samples, then keep a spread of distinct poses.",
+        epilog="example: parallel-lqr singularities robots/five_bar/five_bar.yaml --write-poses",
+    )
+    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("--samples", type=int, default=48, metavar="N", help="random seeds (48)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random samples (0)")
+    p.add_argument("--max-poses", type=int, default=8, metavar="N", help="at most N poses (8)")
+    p.add_argument(
+        "--write-poses",
+        action="store_true",
+        help="add the new poses to the YAML file (the rest of it, comments included, is kept)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_singularities)
+
     p = sub.add_parser("view", help="show a robot, a run or a trajectory in the browser")
     p.add_argument("robot", help="robot description YAML file")
     group = p.add_mutually_exclusive_group()
@@ -172,6 +192,10 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 def _vector(values: Any) -> str:
     return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
+
+
+def _position(values: Any) -> str:
+    return "(" + ", ".join(f"{v + 0.0:.3f}" for v in np.round(values, 3)) + ") m"
 
 
 def _poles(pairs: Any) -> str:
@@ -348,6 +372,35 @@ def _reference(robot: Any, path: str | None) -> Any:
             f"{robot.name} needs {robot.nx} and {robot.nu}"
         )
     return reference
+
+
+def _cmd_singularities(args: argparse.Namespace) -> int:
+    from parallel_lqr.robot import load_robot
+    from parallel_lqr.singularities import find_singular_poses, write_poses
+
+    robot = load_robot(args.robot)
+    search = find_singular_poses(
+        robot, samples=args.samples, seed=args.seed, max_poses=args.max_poses
+    )
+    written = write_poses(robot, search.poses) if args.write_poses else []
+    if args.json:
+        out = search.as_dict()
+        out["written"] = written
+        print(json.dumps(out))
+        return 0
+    print(
+        f"{robot.name}: {len(search.poses)} forward-singular pose(s) from {search.seeds} seeds "
+        f"({search.assembled} assembled, {search.converged} reached the singular set)"
+    )
+    if not search.poses:
+        print(f"smallest singularity measure reached: {search.smallest_measure:.3g}")
+    for pose in search.poses:
+        ee = "-" if pose.end_effector is None else _position(pose.end_effector)
+        tag = "  (named pose)" if pose.named else ""
+        print(f"  {pose.name:<14} measure {pose.singularity_measure:.2g}  end effector {ee}{tag}")
+    if written:
+        print(f"wrote {len(written)} pose(s) into {robot.description.path}: {', '.join(written)}")
+    return 0
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
