@@ -120,6 +120,23 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_singularities)
 
+    p = sub.add_parser(
+        "export",
+        help="export a control law to dependency-free C99 (--c DIR)",
+        description="Write the fixed-point law at a pose (--pose) or the trajectory law along "
+        "a reference (--trajectory) as a C99 header and source needing only <math.h>.",
+    )
+    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("--c", metavar="DIR", help="folder for plqr_law.h and plqr_law.c")
+    law = p.add_mutually_exclusive_group()
+    law.add_argument("--pose", help="fixed-point law at this pose (default: upright, else first)")
+    law.add_argument("--trajectory", metavar="FILE", help="trajectory law along this reference")
+    p.add_argument("--rate", type=float, help="discrete-time design at this rate [Hz] (--pose)")
+    _weight_options(p)
+    p.add_argument("--prefix", default="plqr", help="prefix of the C names and files (plqr)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_export)
+
     p = sub.add_parser("view", help="show a robot, a run or a trajectory in the browser")
     p.add_argument("robot", help="robot description YAML file")
     group = p.add_mutually_exclusive_group()
@@ -400,6 +417,64 @@ def _cmd_singularities(args: argparse.Namespace) -> int:
         print(f"  {pose.name:<14} measure {pose.singularity_measure:.2g}  end effector {ee}{tag}")
     if written:
         print(f"wrote {len(written)} pose(s) into {robot.description.path}: {', '.join(written)}")
+    return 0
+
+
+def _weight_options(p: argparse.ArgumentParser) -> None:
+    for name, what in (("k-q", "angles"), ("k-v", "velocities"), ("k-u", "actions")):
+        p.add_argument(
+            f"--{name}",
+            type=_weight,
+            metavar="W",
+            help=f"LQR weight on {what}: a number, or JOINT=W,... (default: the robot's)",
+        )
+
+
+def _weight(text: str) -> float | dict[str, float]:
+    def number(value: str) -> float:
+        w = float(value)
+        if not np.isfinite(w) or w < 0:
+            raise ValueError(value)
+        return w
+
+    try:
+        if "=" not in text:
+            return number(text)
+        pairs = [item.split("=", 1) for item in text.split(",") if item.strip()]
+        return {k.strip(): number(v) for k, v in pairs}
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a finite weight >= 0 or JOINT=W,... pairs, got {text!r}"
+        ) from None
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from parallel_lqr.errors import ExportError
+    from parallel_lqr.export.design import export_robot
+    from parallel_lqr.robot import load_robot
+
+    if not args.c:
+        raise ExportError("export: nothing to write; give --c DIR for the C law")
+    robot = load_robot(args.robot)
+    reference = _reference(robot, args.trajectory) if args.trajectory else None
+    _, summary = export_robot(
+        robot,
+        args.c,
+        pose=args.pose,
+        trajectory=reference,
+        rate=args.rate,
+        k_q=args.k_q,
+        k_v=args.k_v,
+        k_u=args.k_u,
+        prefix=args.prefix,
+        reference_name=args.trajectory,
+    )
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(
+            f"{summary['law']} law of {robot.name}: wrote {summary['header']}, {summary['source']}"
+        )
     return 0
 
 

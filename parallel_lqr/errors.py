@@ -105,3 +105,8 @@ class SimulationDiverged(ParallelLQRError, RuntimeError):
 
 class ViewerError(ParallelLQRError, RuntimeError):
     """The viewer cannot show the robot (missing mesh, server problem)."""
+
+
+class ExportError(ParallelLQRError, RuntimeError):
+    """A control law cannot be exported to C, compiled or loaded (unsupported joint,
+    missing or failing C compiler, a directory that is not an export)."""

@@ -413,7 +413,8 @@ def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.nd
     prev = None
     for k in range(n_knots):
         left, sv, vt = np.linalg.svd(f_all[k])
-        rank = int(np.sum(sv > RANK_TOL * max(1.0, sv[0])))
+        # a robot without loops has no constraint rows: F_x is empty and U = I
+        rank = int(np.sum(sv > RANK_TOL * max(1.0, sv[0]))) if sv.size else 0
         if nx - rank != d:
             raise ControllerError(
                 f"F_x loses rank at t = {times[k]:.4g} s (tangent space of dimension "

@@ -1,0 +1,120 @@
+"""From a robot and a few options to a C export: the Python side of ``parallel-lqr export --c``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from parallel_lqr import __version__
+from parallel_lqr.errors import ControllerError
+from parallel_lqr.export.build import CExport, write_c
+from parallel_lqr.export.law import exported_law
+from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, Weight
+from parallel_lqr.robot import ParallelRobot
+from parallel_lqr.trajectory import Trajectory
+
+
+def _weights_text(robot: ParallelRobot, k_q: Any, k_v: Any, k_u: Any) -> str:
+    defaults = robot.description.weights
+    parts = []
+    for name, value in (("k_q", k_q), ("k_v", k_v), ("k_u", k_u)):
+        value = defaults[name] if value is None else value
+        if isinstance(value, dict):
+            value = "{" + ", ".join(f"{k}: {v:g}" for k, v in value.items()) + "}"
+        else:
+            value = f"{float(value):g}"
+        parts.append(f"{name} = {value}")
+    return "weights " + ", ".join(parts) + " (Eqs. 36-37)"
+
+
+def export_robot(
+    robot: ParallelRobot,
+    folder: str | Path,
+    *,
+    pose: str | None = None,
+    trajectory: Trajectory | None = None,
+    rate: float | None = None,
+    k_q: Weight | None = None,
+    k_v: Weight | None = None,
+    k_u: Weight | None = None,
+    prefix: str = "plqr",
+    reference_name: str | None = None,
+) -> tuple[CExport, dict[str, Any]]:
+    """Design a law for ``robot`` and write its C export into ``folder``.
+
+    Parameters
+    ----------
+    robot:
+        The robot.
+    folder:
+        Output folder for ``<prefix>_law.h`` and ``<prefix>_law.c``.
+    pose:
+        Hold this pose with the fixed-point law (its holding action and preload
+        as :meth:`ParallelRobot.equilibrium` gives them); default ``upright`` if
+        the robot has it, else its first pose.
+    trajectory:
+        Track this reference with the trajectory law instead.
+    rate:
+        Controller rate [Hz] of a discrete-time fixed-point design; ``None`` for
+        the continuous-time design.  The trajectory law has a continuous-time
+        design only.
+    k_q, k_v, k_u:
+        Weights (a number for every joint, or joint name -> weight), as for the
+        other commands; default the robot's.
+    prefix:
+        Prefix of the C names and files.
+    reference_name:
+        How the header names the reference (its file, say).
+
+    Returns
+    -------
+    The export's files and a JSON-ready summary.
+    """
+    if rate is not None and not (math.isfinite(rate) and rate > 0):
+        raise ControllerError(f"rate must be a positive number of Hz, got {rate}")
+    info = [f"Designed by parallel_lqr {__version__}; " + _weights_text(robot, k_q, k_v, k_u) + "."]
+    summary: dict[str, Any] = {"robot": robot.name, "folder": str(folder)}
+    if trajectory is not None:
+        if pose is not None:
+            raise ControllerError("give a pose or a trajectory, not both")
+        if rate is not None:
+            raise ControllerError(
+                "rate: the trajectory law has a continuous-time design only; "
+                "--rate applies to the fixed-point law (--pose)"
+            )
+        controller: Any = TrajectoryLQR(robot, trajectory, k_q=k_q, k_v=k_v, k_u=k_u)
+        source = reference_name or trajectory.meta.get("task") or "a reference"
+        info.append(
+            f"Reference: {source}, {trajectory.times.size} knots over "
+            f"[{trajectory.times[0]:g}, {trajectory.times[-1]:g}] s."
+        )
+        summary.update(law="trajectory", knots=int(trajectory.times.size))
+    else:
+        name = pose or ("upright" if "upright" in robot.pose_names else robot.default_pose_name())
+        eq = robot.equilibrium(name)
+        controller = FixedPointLQR(robot, eq, k_q=k_q, k_v=k_v, k_u=k_u, rate=rate)
+        u0 = ", ".join(f"{v:.6g}" for v in eq.u)
+        preload = ", ".join(f"{v:.6g}" for v in np.atleast_1d(eq.preload))
+        info.append(
+            f"Pose {name!r}: holding action u0 = [{u0}]"
+            + (f", preload [{preload}] N m" if eq.preload.size else " (unique)")
+            + "."
+        )
+        summary.update(
+            law="fixed_point",
+            pose=name,
+            u0=eq.u.tolist(),
+            preload=np.atleast_1d(eq.preload).tolist(),
+        )
+    export = write_c(exported_law(controller, info=tuple(info)), folder, prefix=prefix)
+    summary.update(
+        rate=rate,
+        header=str(export.header),
+        source=str(export.source),
+        nx=export.law.nx,
+        nu=export.law.nu,
+    )
+    return export, summary

@@ -1,0 +1,550 @@
+"""The C export: the compiled law equals the Python law, on the manifold and off the schedule.
+
+Every export is compiled with the system C compiler as ``cc -std=c99 -O2 -Wall -Werror``.
+"Equal" means to 1e-12 relative to the size of the terms summed (|u0| + |G| |x ⊖ x0|):
+the only difference allowed is the order of the sums in G (x ⊖ x0), which numpy leaves
+to BLAS.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from parallel_lqr import ExportError, load_robot
+from parallel_lqr.cases import TrackOptions, track_reference
+from parallel_lqr.export import (
+    AFTER_END,
+    BEFORE_START,
+    NOT_FINITE,
+    OK,
+    compile_c,
+    export_c,
+    exported_law,
+    joint_segments,
+    load_compiled,
+)
+from parallel_lqr.export.codegen import difference_code
+from parallel_lqr.export.design import export_robot
+from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.simulation import paper_disturbances, simulate
+from parallel_lqr.trajectory import Trajectory
+
+ROOT = Path(__file__).resolve().parents[1]
+THROW = ROOT / "robots" / "five_bar" / "throw.npz"
+SHIPPED = sorted((ROOT / "robots").glob("*/*.yaml"))
+SHIPPED = [p for p in SHIPPED if p.stem == p.parent.name] + [
+    ROOT / "robots" / "five_bar" / "gepetto" / "robot.yaml"
+]
+RTOL = 1e-12
+
+
+def assert_same_action(u_c, u_py, scale):
+    u_c, u_py, scale = np.atleast_2d(u_c), np.atleast_2d(u_py), np.atleast_2d(scale)
+    err = np.abs(u_c - u_py) / scale
+    assert np.all(np.isfinite(u_c))
+    assert err.max() <= RTOL, f"largest relative difference {err.max():.3g}"
+
+
+# ------------------------------------------------------------------ fixtures
+@pytest.fixture(scope="module")
+def fixed(five_bar):
+    return FixedPointLQR(five_bar, five_bar.equilibrium("upright"))
+
+
+@pytest.fixture(scope="module")
+def fixed_c(fixed, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("fixed")
+    export_c(fixed, folder)
+    return load_compiled(folder)
+
+
+@pytest.fixture(scope="module")
+def throw():
+    return Trajectory.load(THROW)
+
+
+@pytest.fixture(scope="module")
+def tracking(five_bar, throw):
+    return TrajectoryLQR(five_bar, throw)
+
+
+@pytest.fixture(scope="module")
+def tracking_c(tracking, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("tracking")
+    export_c(tracking, folder)
+    return load_compiled(folder)
+
+
+def _trajectory_scale(law: TrajectoryLQR, x: np.ndarray, t: float) -> np.ndarray:
+    k, w = law.reference.locate(t)
+    x0, u0 = law.reference.at(t)
+    gain = law._gains[k] + w * law._dg[k]
+    return np.abs(u0) + np.abs(gain) @ np.abs(x - x0)
+
+
+# ------------------------------------------------------------- same law
+def test_fixed_point_law_in_c_equals_python_on_10000_states_near_the_fixed_point(fixed, fixed_c):
+    rng = np.random.default_rng(0)
+    x0, u0, g = fixed.result.x0, fixed.result.u0, fixed.result.G
+    for scale in (1e-6, 1e-3, 0.1):
+        xs = x0 + scale * rng.standard_normal((10_000 // 3 + 1, x0.size))
+        u_py = np.array([fixed(x) for x in xs])
+        u_c = np.array([fixed_c(x) for x in xs])
+        assert_same_action(u_c, u_py, np.abs(u0) + np.abs(xs - x0) @ np.abs(g).T)
+
+
+def test_fixed_point_law_in_c_returns_the_holding_action_at_the_fixed_point(fixed, fixed_c):
+    code, u = fixed_c.control(fixed.result.x0, 0.0)
+    assert code == OK
+    assert np.array_equal(u, fixed.result.u0)
+
+
+def test_trajectory_law_in_c_equals_python_on_10000_states_along_the_throw(
+    tracking, tracking_c, throw
+):
+    rng = np.random.default_rng(1)
+    ts = rng.uniform(throw.times[0], throw.times[-1], 10_000)
+    for t in ts:
+        x = throw.at(t)[0] + 0.02 * rng.standard_normal(throw.nx)
+        assert_same_action(tracking_c(x, t), tracking(x, t), _trajectory_scale(tracking, x, t))
+
+
+def test_trajectory_law_in_c_equals_python_at_every_knot_and_midpoint(tracking, tracking_c, throw):
+    rng = np.random.default_rng(2)
+    mids = 0.5 * (throw.times[1:] + throw.times[:-1])
+    for t in np.concatenate([throw.times, mids]):
+        x = throw.at(t)[0] + 0.01 * rng.standard_normal(throw.nx)
+        assert_same_action(tracking_c(x, t), tracking(x, t), _trajectory_scale(tracking, x, t))
+
+
+def test_at_the_knots_on_the_reference_the_c_law_gives_the_reference_action(tracking_c, throw):
+    for t, x, u_ref in zip(throw.times, throw.states, throw.actions, strict=True):
+        code, u = tracking_c.control(x, t)
+        assert code == OK
+        assert_same_action(u, u_ref, np.maximum(np.abs(u_ref), 1e-300))
+
+
+def test_trajectory_law_on_non_uniform_knots_searches_as_python(five_bar, throw, tmp_path):
+    # every other knot removed at random: the Python law then searches instead of dividing
+    rng = np.random.default_rng(3)
+    keep = np.sort(np.concatenate([[0, throw.times.size - 1], rng.choice(throw.times.size, 400)]))
+    keep = np.unique(keep)
+    ref = Trajectory(throw.times[keep], throw.states[keep], throw.actions[keep])
+    assert not ref._uniform
+    law = TrajectoryLQR(five_bar, ref)
+    export_c(law, tmp_path)
+    assert "searchsorted" in (tmp_path / "plqr_law.c").read_text()
+    c_law = load_compiled(tmp_path)
+    for t in np.concatenate([ref.times, rng.uniform(ref.times[0], ref.times[-1], 2000)]):
+        x = ref.at(t)[0] + 0.01 * rng.standard_normal(ref.nx)
+        assert_same_action(c_law(x, t), law(x, t), _trajectory_scale(law, x, t))
+
+
+def test_discrete_time_design_exports_its_own_gain(five_bar, tmp_path):
+    law = FixedPointLQR(five_bar, five_bar.equilibrium("home"), rate=500.0)
+    export_c(law, tmp_path)
+    header = (tmp_path / "plqr_law.h").read_text()
+    assert "#define PLQR_RATE_HZ 500.0" in header
+    c_law = load_compiled(tmp_path)
+    x = law.result.x0 + 0.01
+    assert_same_action(c_law(x), law(x), np.abs(law.result.u0) + np.abs(law.result.G).sum(1) * 0.01)
+
+
+# ------------------------------------------------------------- codes
+def test_times_outside_the_schedule_give_their_codes_and_hold_the_end_knots(
+    tracking, tracking_c, throw
+):
+    x = throw.states[0] + 0.01
+    for t, expected in (
+        (-1.0, BEFORE_START),
+        (throw.times[0], OK),
+        (throw.times[-1], OK),
+        (throw.times[-1] + 1e-9, AFTER_END),
+        (50.0, AFTER_END),
+        (np.inf, AFTER_END),
+        (-np.inf, BEFORE_START),
+    ):
+        code, u = tracking_c.control(x, t)
+        assert code == expected, t
+        assert_same_action(u, tracking(x, t), _trajectory_scale(tracking, x, t))
+
+
+def test_non_finite_inputs_give_not_finite_and_leave_u_unwritten(tracking_c, fixed_c, throw):
+    ffi = tracking_c._ffi
+    for law, t in ((tracking_c, 1.0), (fixed_c, 0.0)):
+        for bad in (np.nan, np.inf, -np.inf):
+            for i in (0, law.nx - 1):
+                x = throw.states[100].copy()
+                x[i] = bad
+                u = np.full(law.nu, 1234.5)
+                code = law._fn(t, ffi.from_buffer("double[]", x), ffi.from_buffer("double[]", u))
+                assert code == NOT_FINITE
+                assert np.all(u == 1234.5)
+                assert np.all(np.isnan(law(x, t)))
+    code, _ = tracking_c.control(throw.states[0], np.nan)
+    assert code == NOT_FINITE
+    code, u = fixed_c.control(throw.states[0], np.nan)  # the fixed point ignores t
+    assert code == OK and np.all(np.isfinite(u))
+
+
+def test_compiled_law_refuses_a_state_of_the_wrong_size(fixed_c):
+    with pytest.raises(ExportError, match=r"expected a state of shape \(8,\)"):
+        fixed_c(np.zeros(7))
+
+
+# ------------------------------------------------------------- the files
+def test_header_names_the_robot_joints_units_and_codes(fixed, tmp_path):
+    export = export_c(fixed, tmp_path, info=("pose 'upright'",))
+    header = export.header.read_text()
+    for text in (
+        '#define PLQR_ROBOT_NAME "five_bar"',
+        "#define PLQR_NX 8",
+        "#define PLQR_NU 2",
+        "#define PLQR_NOT_FINITE 3",
+        "int plqr_control(double t, const double *x, double *u);",
+        "q:q1",
+        "v:q4",
+        "[rad/s]",
+        "[N m]",
+        "pose 'upright'",
+    ):
+        assert text in header, text
+
+
+def test_source_needs_only_math_h_and_holds_no_mutable_state(tracking, tmp_path):
+    source = export_c(tracking, tmp_path).source.read_text()
+    includes = re.findall(r"#include [<\"]([^>\"]+)", source)
+    assert includes == ["plqr_law.h", "math.h"]
+    for line in source.splitlines():
+        if re.match(r"\s*static\s", line):
+            assert re.match(r"\s*static (const|int|void|double) ", line), line
+            if re.match(r"\s*static (int|void|double) ", line):
+                assert "(" in line, line  # a function, not a variable
+    assert not re.search(r"\b(malloc|calloc|realloc|free|printf)\b", source)
+
+
+def test_numbers_are_written_exactly(tracking, tmp_path):
+    source = export_c(tracking, tmp_path).source.read_text()
+    block = source.split("plqr_gains[")[1].split("};")[0]
+    numbers = np.array(re.findall(r"-?\d+\.\d*(?:e[-+]?\d+)?|-?\d+e[-+]?\d+", block.split("=")[1]))
+    assert np.array_equal(numbers.astype(float), tracking._gains.ravel())
+
+
+def test_prefix_renames_every_c_symbol(fixed, tmp_path):
+    export = export_c(fixed, tmp_path, prefix="arm_a")
+    assert export.header.name == "arm_a_law.h"
+    assert "int arm_a_control(" in export.header.read_text()
+    law = load_compiled(tmp_path, prefix="arm_a")
+    assert np.array_equal(law(fixed.result.x0), fixed.result.u0)
+    with pytest.raises(ExportError, match="expected a lower-case C identifier"):
+        export_c(fixed, tmp_path, prefix="Bad-Name")
+
+
+def test_load_compiled_refuses_a_folder_without_an_export(tmp_path):
+    with pytest.raises(ExportError, match="no plqr_law.h here"):
+        load_compiled(tmp_path)
+
+
+def test_load_compiled_reports_a_missing_compiler(fixed, tmp_path, monkeypatch):
+    export_c(fixed, tmp_path)
+    monkeypatch.setenv("CC", "no-such-cc-here")
+    with pytest.raises(ExportError, match="no C compiler: 'no-such-cc-here'"):
+        load_compiled(tmp_path)
+
+
+def test_load_compiled_reports_compiler_errors(fixed, tmp_path):
+    export = export_c(fixed, tmp_path)
+    export.source.write_text(export.source.read_text() + "\nint unused_and_broken(void) { x }\n")
+    with pytest.raises(ExportError, match="C compilation failed"):
+        load_compiled(tmp_path)
+
+
+def test_export_refuses_a_file_as_folder(fixed, tmp_path):
+    target = tmp_path / "a_file"
+    target.write_text("mine")
+    with pytest.raises(ExportError, match="exists and is not a directory"):
+        export_c(fixed, target)
+    assert target.read_text() == "mine"
+
+
+def test_export_refuses_other_controllers(five_bar):
+    from parallel_lqr.ct import ComputedTorque
+
+    with pytest.raises(ExportError, match="expected a FixedPointLQR or a TrajectoryLQR"):
+        exported_law(ComputedTorque(five_bar, five_bar.equilibrium("home").x))
+
+
+# ------------------------------------------------------------- every robot
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.parent.name + "/" + p.stem for p in SHIPPED])
+def test_export_works_for_every_shipped_robot(path, tmp_path):
+    robot = load_robot(path)
+    export, summary = export_robot(robot, tmp_path / "fixed")
+    law = load_compiled(tmp_path / "fixed")
+    ctrl = FixedPointLQR(robot, robot.equilibrium(summary["pose"]))
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        x = ctrl.result.x0 + 0.01 * rng.standard_normal(robot.nx)
+        scale = np.abs(ctrl.result.u0) + np.abs(ctrl.result.G) @ np.abs(x - ctrl.result.x0)
+        assert_same_action(law(x), ctrl(x), scale)
+    # a short held reference exercises the trajectory law on the same robot (the light
+    # Cassie foot needs heavier action weights there, as in test_robots)
+    ref = Trajectory.constant(ctrl.result.x0, ctrl.result.u0, 0.05, 0.001)
+    weights = {"k_u": 200.0} if path.parent.name == "cassie_leg" else {}
+    tracking = TrajectoryLQR(robot, ref, **weights)
+    export_c(tracking, tmp_path / "tracking")
+    c_tracking = load_compiled(tmp_path / "tracking")
+    for t in rng.uniform(-0.01, 0.06, 50):
+        x = ref.states[0] + 0.01 * rng.standard_normal(robot.nx)
+        assert_same_action(c_tracking(x, t), tracking(x, t), _trajectory_scale(tracking, x, t))
+
+
+# ------------------------------------------------------------- Lie groups
+def _lie_model() -> pin.Model:
+    """A chain with every joint kind the generator knows: revolute, prismatic,
+    spherical (nq 4, nv 3) and unbounded revolute (nq 2, nv 1)."""
+    model = pin.Model()
+    parent = 0
+    for i, joint in enumerate(
+        [pin.JointModelRZ(), pin.JointModelSpherical(), pin.JointModelPX(), pin.JointModelRUBY()]
+        + [pin.JointModelSpherical(), pin.JointModelRX()]
+    ):
+        parent = model.addJoint(parent, joint, pin.SE3.Random(), f"j{i}")
+        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
+    return model
+
+
+_DIFF_MAIN = r"""#include <math.h>
+#include <stdio.h>
+%(helpers)s
+static void lie_difference(const double *x, const double *x0, double *dx)
+{
+    int i;
+%(body)s
+}
+int main(void)
+{
+    double x[%(nx)d], x0[%(nx)d], dx[%(ndx)d];
+    int i;
+    while (fread(x0, sizeof x0, 1, stdin) == 1 && fread(x, sizeof x, 1, stdin) == 1) {
+        lie_difference(x, x0, dx);
+        for (i = 0; i < %(ndx)d; ++i) printf("%%.17g\n", dx[i]);
+    }
+    return 0;
+}
+"""
+
+
+def test_c_difference_equals_pinocchio_difference_on_lie_group_joints(tmp_path):
+    from parallel_lqr.export.codegen import _QUAT, _SO2
+
+    model = _lie_model()
+    segments = joint_segments(model)
+    assert {s.kind for s in segments} == {"vector", "spherical", "so2"}
+    body = difference_code(segments, model.nq, model.nv, "lie")
+    source = _DIFF_MAIN % {
+        "helpers": _SO2.format(p="lie") + _QUAT.format(p="lie"),
+        "body": body,
+        "nx": model.nq + model.nv,
+        "ndx": 2 * model.nv,
+    }
+    (tmp_path / "diff.c").write_text(source)
+    exe = compile_c([tmp_path / "diff.c"], tmp_path / "diff", shared=False)
+    rng = np.random.default_rng(5)
+    pairs, expected = [], []
+    for i in range(2000):
+        q0 = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        # near q0 (small differences), anywhere, and near half a turn of the quaternions
+        step = [1e-6, 0.3, 3.0][i % 3] * rng.standard_normal(model.nv)
+        q = pin.integrate(model, q0, step)
+        v0, v = rng.standard_normal(model.nv), rng.standard_normal(model.nv)
+        pairs += [np.concatenate([q0, v0]), np.concatenate([q, v])]
+        expected.append(np.concatenate([pin.difference(model, q0, q), v - v0]))
+    proc = subprocess.run(
+        [str(exe)], input=np.concatenate(pairs).tobytes(), capture_output=True, check=True
+    )
+    got = np.array(proc.stdout.split(), dtype=float).reshape(len(expected), -1)
+    expected = np.array(expected)
+    assert np.abs(got - expected).max() <= RTOL * max(1.0, np.abs(expected).max())
+
+
+def test_joint_types_without_c_difference_are_refused():
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    with pytest.raises(ExportError, match="joint 'base' of type JointModelFreeFlyer has no C"):
+        joint_segments(model)
+
+
+# ------------------------------------------------------------- in the loop
+def test_case_a_with_the_compiled_law_in_the_loop_gives_the_python_record(five_bar, fixed, fixed_c):
+    eq = five_bar.equilibrium("upright")
+    pushes = paper_disturbances(30.0, seed=0)
+    runs = [
+        simulate(five_bar, ctrl, eq.x, 30.0, disturbances=pushes, effort_limit=True)
+        for ctrl in (fixed, fixed_c)
+    ]
+    # to 1e-12 through the first two pushes; over the whole 30 s the records part by
+    # ~1e-11 because the simulator itself amplifies a one-ulp change of one action
+    # (measured: one ulp at t = 1 s gives 8e-12 rad/s at 30 s, docs/export.md), and the
+    # two laws' sums in G (x - x0) differ by an ulp on about 1.5 % of the calls
+    _assert_same_records(*runs, until=6.0)
+    _assert_same_records(*runs, rtol=1e-10)
+
+
+def test_case_b_with_the_compiled_law_in_the_loop_gives_the_python_record(
+    five_bar, throw, tracking, tracking_c
+):
+    (res_py, rep_py), (res_c, rep_c) = (
+        track_reference(five_bar, throw, "lqr", TrackOptions(), lqr=law)
+        for law in (tracking, tracking_c)
+    )
+    assert rep_py["tracked"] and rep_c["tracked"]
+    _assert_same_records(res_py, res_c)
+
+
+def _assert_same_records(a, b, *, rtol=RTOL, until=np.inf):
+    """States and actions equal to ``rtol`` relative to each column's largest value."""
+    assert a.times.size == b.times.size and a.diverged_at == b.diverged_at
+    np.testing.assert_array_equal(a.times, b.times)
+    rows = a.times <= until
+    for name in ("states", "actions", "commanded"):
+        x, y = getattr(a, name), getattr(b, name)
+        scale = np.abs(x).max(axis=0) + 1e-300
+        err = (np.abs(x[rows] - y[rows]) / scale).max()
+        assert err <= rtol, f"{name}: {err:.3g}"
+
+
+# ------------------------------------------------------------- hardware loop
+def _build_loop(folder: Path, out: Path) -> Path:
+    return compile_c(
+        [ROOT / "examples" / "hardware_loop.c", folder / "plqr_law.c"],
+        out,
+        shared=False,
+        extra=(f"-I{folder}",),
+    )
+
+
+class _PipeController:
+    """The plant's side of the pipe: send (t, x), read u, as a simulator controller."""
+
+    def __init__(self, proc: subprocess.Popen, nu: int) -> None:
+        self.proc, self.nu = proc, nu
+
+    def __call__(self, x: np.ndarray, t: float) -> np.ndarray:
+        self.proc.stdin.write(np.concatenate([[t], x]).tobytes())
+        self.proc.stdin.flush()
+        return np.frombuffer(self.proc.stdout.read(8 * self.nu), dtype=float).copy()
+
+
+def test_hardware_loop_skeleton_holds_the_five_bar_over_a_pipe(five_bar, fixed, tmp_path):
+    export_c(fixed, tmp_path / "law")
+    exe = _build_loop(tmp_path / "law", tmp_path / "loop")
+    _build_loop_realtime = compile_c(  # the real-time variant builds too
+        [ROOT / "examples" / "hardware_loop.c", tmp_path / "law" / "plqr_law.c"],
+        tmp_path / "loop_rt",
+        shared=False,
+        extra=(f"-I{tmp_path / 'law'}", "-DPLQR_LOOP_REALTIME"),
+    )
+    assert _build_loop_realtime.is_file()
+    eq = five_bar.equilibrium("upright")
+    pushes = paper_disturbances(3.0, seed=0)
+    with subprocess.Popen(
+        [str(exe)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    ) as proc:
+        res_pipe = simulate(
+            five_bar,
+            _PipeController(proc, five_bar.nu),
+            eq.x,
+            3.0,
+            disturbances=pushes,
+            effort_limit=True,
+        )
+        proc.stdin.close()
+        log = proc.stderr.read().decode()
+        assert proc.wait(timeout=10) == 0
+    assert "hardware_loop: five_bar, 3000 periods, 0 refused inputs" in log
+    res_py = simulate(five_bar, fixed, eq.x, 3.0, disturbances=pushes, effort_limit=True)
+    _assert_same_records(res_py, res_pipe)
+
+
+def test_hardware_loop_keeps_the_last_command_on_a_nan_state(fixed, tmp_path):
+    export_c(fixed, tmp_path / "law")
+    exe = _build_loop(tmp_path / "law", tmp_path / "loop")
+    x = fixed.result.x0 + 0.01
+    bad = x.copy()
+    bad[2] = np.nan
+    frames = np.concatenate([[0.0], x, [0.001], bad]).tobytes()
+    proc = subprocess.run([str(exe)], input=frames, capture_output=True, check=True)
+    u = np.frombuffer(proc.stdout, dtype=float).reshape(2, -1)
+    assert np.array_equal(u[0], u[1])
+    assert "2 periods, 1 refused inputs" in proc.stderr.decode()
+
+
+# ------------------------------------------------------------- command line
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "parallel_lqr", *args], capture_output=True, text=True, cwd=ROOT
+    )
+
+
+def test_export_command_writes_a_law_that_compiles(tmp_path):
+    five = str(ROOT / "robots" / "five_bar" / "five_bar.yaml")
+    proc = _cli(
+        "export",
+        five,
+        "--c",
+        str(tmp_path),
+        "--pose",
+        "home",
+        "--rate",
+        "1000",
+        "--k-q",
+        "q1=300,q5=300",
+        "--json",
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["law"] == "fixed_point" and summary["pose"] == "home"
+    header = (tmp_path / "plqr_law.h").read_text()
+    assert "Discrete-time design at 1000 Hz" in header and "k_q = {q1: 300, q5: 300}" in header
+    assert load_compiled(tmp_path).kind == "fixed_point"
+
+
+def test_export_command_writes_the_trajectory_law(tmp_path):
+    five = str(ROOT / "robots" / "five_bar" / "five_bar.yaml")
+    proc = _cli("export", five, "--c", str(tmp_path), "--trajectory", str(THROW), "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["knots"] == 3401
+    assert "#define PLQR_N_KNOTS 3401" in (tmp_path / "plqr_law.h").read_text()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        ((), "nothing to write; give --c DIR"),
+        (
+            ("--c", "{tmp}", "--trajectory", str(THROW), "--rate", "1000"),
+            "the trajectory law has a continuous-time design only",
+        ),
+        (("--c", "{tmp}", "--rate", "0"), "rate must be a positive number of Hz"),
+        (("--c", "{tmp}", "--pose", "nowhere"), "nowhere"),
+        (("--c", "{tmp}", "--k-u", "-1"), "expected a finite weight >= 0"),
+        (("--c", "{tmp}", "--k-q", "q9=1"), r"unknown joint\(s\) 'q9'"),
+        (("--c", "{tmp}/file"), "exists and is not a directory"),
+    ],
+)
+def test_export_command_bad_input_is_one_line_and_exit_2(args, message, tmp_path):
+    (tmp_path / "file").write_text("keep")
+    five = str(ROOT / "robots" / "five_bar" / "five_bar.yaml")
+    proc = _cli("export", five, *(a.format(tmp=tmp_path) for a in args))
+    assert proc.returncode == 2
+    assert re.search(message, proc.stderr), proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert (tmp_path / "file").read_text() == "keep"
