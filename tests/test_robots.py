@@ -3,6 +3,7 @@ and tracks a short reference with the tangent-space LQR."""
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import dataclass
 from functools import cache
 
@@ -153,7 +154,26 @@ def test_cassie_leg_comes_from_example_robot_data_sdf():
         "package://example-robot-data/robots/cassie_description/robots/cassie.sdf"
     )
     assert sdf is not None
+    spec = importlib.util.spec_from_file_location(
+        "cassie_generate", ROOT / "robots" / "cassie_leg" / "generate.py"
+    )
+    generate = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(generate)
+    model = read_sdf(
+        sdf,
+        root_link="pelvis",
+        include=generate.LINKS,
+        exclude_joints=generate.EXCLUDED,
+        freeze=generate.FROZEN,
+        axis_overrides=generate.AXIS_OVERRIDES,
+    )
     r = robot("cassie_leg")
-    kinds = sorted(c.spec.type for c in r.closures)
-    assert kinds == ["point", "point"]  # achilles and plantar rods: SDF ball joints
-    assert read_sdf is not None
+    # the shipped closures are the SDF's ball joints, as the reader finds them
+    assert [c.spec.type for c in r.closures] == ["point", "point"]  # achilles, plantar rods
+    assert len(model.closures) == len(r.closures)
+    for found, shipped in zip(model.closures, r.closures, strict=True):
+        assert found["name"] == shipped.spec.name and found["type"] == shipped.spec.type
+        assert (found["frame_a"], found["frame_b"]) == (shipped.spec.frame_a, shipped.spec.frame_b)
+        np.testing.assert_allclose(found["offset_a"], shipped.spec.offset_a, atol=1e-9)
+        np.testing.assert_allclose(found["offset_b"], shipped.spec.offset_b, atol=1e-9)
+    assert set(model.links) == set(generate.LINKS)
