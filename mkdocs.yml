@@ -78,6 +78,7 @@ nav:
   - API reference:
       - Overview: api/index.md
       - parallel_lqr.description: api/description.md
+      - parallel_lqr.joints: api/joints.md
       - parallel_lqr.robot: api/robot.md
       - parallel_lqr.dynamics: api/dynamics.md
       - parallel_lqr.tangent: api/tangent.md

@@ -5,7 +5,10 @@ Two YAML dialects are read by :func:`load_description`:
 * the native one (``urdf``, ``actuated``, ``loop_closures``, ``poses``, ...),
   documented in ``docs/description-format.md``;
 * the one of Gepetto's *example-parallel-robots* (``closed_loop``, ``type``,
-  ``name_mot``), where ``3d`` closures map to ``point`` and ``6d`` to ``frame``.
+  ``name_mot``, ``joint_name``, ``joint_type``), where ``3d`` closures map to
+  ``point`` and ``6d`` to ``frame`` (either case), and ``SPHERICAL``,
+  ``UJOINT_AB`` and ``FIXED`` joint types to the native ``spherical``,
+  ``universal_ab`` and ``fixed`` of ``joint_types`` (see :mod:`parallel_lqr.joints`).
 
 This module only checks the YAML itself (keys, types, shapes); names of joints
 and frames are checked against the URDF by :mod:`parallel_lqr.robot`.  YAML is
@@ -22,6 +25,7 @@ from typing import Any, Literal
 import yaml
 
 from parallel_lqr.errors import RobotDescriptionError
+from parallel_lqr.joints import JOINT_TYPES
 
 ClosureType = Literal["point", "frame"]
 
@@ -34,11 +38,19 @@ NATIVE_KEYS = {
     "poses": "mapping of pose name to {joint: value}",
     "end_effector": "frame where disturbances act and whose path is drawn",
     "weights": "default LQR weights {k_q, k_v, k_u}",
+    "joint_types": "mapping of URDF joint name to spherical, universal_xy (..._zy, ...) or fixed",
 }
 GEPETTO_KEYS = {
     "closed_loop": "list of [frame_a, frame_b] pairs",
     "type": "list of '3d' or '6d', one per closed loop",
     "name_mot": "list of actuated joint names",
+    "joint_name": "list of URDF joints to replace",
+    "joint_type": "list of SPHERICAL, UJOINT_XY (UJOINT_ZY, ...) or FIXED, one per joint_name",
+}
+GEPETTO_JOINT_TYPES = {
+    "SPHERICAL": "spherical",
+    "FIXED": "fixed",
+    **{f"UJOINT_{a}{b}": f"universal_{a}{b}".lower() for a in "XYZ" for b in "XYZ" if a != b},
 }
 CLOSURE_KEYS = ("name", "type", "frame_a", "offset_a", "frame_b", "offset_b")
 WEIGHT_KEYS = ("k_q", "k_v", "k_u")
@@ -78,12 +90,13 @@ class PoseSpec:
     ----------
     joints:
         Joint name to value [rad or m]; joints left out take their URDF zero.
+        A spherical joint takes a rotation vector (3 numbers) [rad].
     preload:
         Optional antagonistic preload of the holding action at a singular
         equilibrium [N m], a number or one number per family direction.
     """
 
-    joints: dict[str, float]
+    joints: dict[str, float | tuple[float, ...]]
     preload: tuple[float, ...] | None = None
 
 
@@ -114,6 +127,9 @@ class RobotDescription:
         Default LQR weights ``k_q, k_v, k_u``.
     dialect:
         ``"native"`` or ``"gepetto"``.
+    joint_types:
+        URDF joints replaced by ball, universal or locked joints, name ->
+        one of :data:`parallel_lqr.joints.JOINT_TYPES`, in file order.
     """
 
     path: Path
@@ -128,6 +144,7 @@ class RobotDescription:
         default_factory=lambda: {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
     )
     dialect: str = "native"
+    joint_types: dict[str, str] = field(default_factory=dict)
 
 
 def load_description(path: str | Path) -> RobotDescription:
@@ -186,7 +203,23 @@ def _parse_native(path: Path, data: Mapping[str, Any]) -> RobotDescription:
         _parse_closure(path, f"loop_closures[{i}]", item, i) for i, item in enumerate(closures_raw)
     )
     _check_unique(path, "loop_closures", [c.name for c in closures], "closure names")
-    return _common(path, data, closures, actuated_key="actuated", dialect="native")
+    raw_types = data.get("joint_types", {}) or {}
+    if not isinstance(raw_types, Mapping):
+        raise RobotDescriptionError(
+            path, "joint_types", f"expected a mapping of joint name to type, got {_kind(raw_types)}"
+        )
+    joint_types = {}
+    for joint, kind in raw_types.items():
+        if kind not in JOINT_TYPES:
+            raise RobotDescriptionError(
+                path,
+                f"joint_types.{joint}",
+                f"unknown joint type {kind!r}; valid types are: {', '.join(JOINT_TYPES)}",
+            )
+        joint_types[str(joint)] = kind
+    return _common(
+        path, data, closures, actuated_key="actuated", dialect="native", joint_types=joint_types
+    )
 
 
 def _parse_gepetto(path: Path, data: Mapping[str, Any]) -> RobotDescription:
@@ -217,10 +250,50 @@ def _parse_gepetto(path: Path, data: Mapping[str, Any]) -> RobotDescription:
         if mapped is None:
             raise RobotDescriptionError(path, f"type[{i}]", f"expected '3d' or '6d', got {kind!r}")
         closures.append(LoopClosureSpec(f"loop{i + 1}", mapped, pair[0], pair[1]))  # type: ignore[arg-type]
+    joint_types = _gepetto_joint_types(path, data)
     data = dict(data)
     data.setdefault("urdf", "robot.urdf")
     data.setdefault("name", path.resolve().parent.name)
-    return _common(path, data, tuple(closures), actuated_key="name_mot", dialect="gepetto")
+    return _common(
+        path,
+        data,
+        tuple(closures),
+        actuated_key="name_mot",
+        dialect="gepetto",
+        joint_types=joint_types,
+    )
+
+
+def _gepetto_joint_types(path: Path, data: Mapping[str, Any]) -> dict[str, str]:
+    """Gepetto's ``joint_name`` / ``joint_type`` pair, as native ``joint_types``."""
+    names = data.get("joint_name")
+    kinds = data.get("joint_type")
+    if names is None and kinds is None:
+        return {}
+    for key, value in (("joint_name", names), ("joint_type", kinds)):
+        if not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
+            other = "joint_type" if key == "joint_name" else "joint_name"
+            what = "missing key" if value is None else f"expected a list of strings, got {value!r}"
+            raise RobotDescriptionError(
+                path, key, f"{what} (it goes with {other}, one entry per joint)"
+            )
+    if len(names) != len(kinds):
+        raise RobotDescriptionError(
+            path,
+            "joint_type",
+            f"expected {len(names)} entries, one per joint_name, got {len(kinds)}",
+        )
+    _check_unique(path, "joint_name", names, "joint names")
+    out = {}
+    for i, (name, kind) in enumerate(zip(names, kinds, strict=True)):
+        if kind not in GEPETTO_JOINT_TYPES:
+            raise RobotDescriptionError(
+                path,
+                f"joint_type[{i}]",
+                f"unknown joint type {kind!r}; valid types are: {', '.join(GEPETTO_JOINT_TYPES)}",
+            )
+        out[name] = GEPETTO_JOINT_TYPES[kind]
+    return out
 
 
 def _common(
@@ -230,6 +303,7 @@ def _common(
     *,
     actuated_key: str,
     dialect: str,
+    joint_types: dict[str, str] | None = None,
 ) -> RobotDescription:
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not name:
@@ -284,6 +358,7 @@ def _common(
         end_effector=end_effector,
         weights=weights,
         dialect=dialect,
+        joint_types=dict(joint_types or {}),
     )
 
 
@@ -366,7 +441,7 @@ def _parse_poses(path: Path, raw: Any) -> dict[str, PoseSpec]:
             raise RobotDescriptionError(
                 path, key, f"expected a mapping of joint name to value, got {_kind(spec)}"
             )
-        joints = {str(j): _number(path, f"{key}.{j}", v) for j, v in spec.items()}
+        joints = {str(j): _pose_value(path, f"{key}.{j}", v) for j, v in spec.items()}
         poses[str(name)] = PoseSpec(joints=joints, preload=preload)
     return poses
 
@@ -394,6 +469,13 @@ def _number(path: Path, key: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise RobotDescriptionError(path, key, f"expected a number, got {value!r}")
     return float(value)
+
+
+def _pose_value(path: Path, key: str, value: Any) -> float | tuple[float, ...]:
+    """A joint value: a number, or a rotation vector (3 numbers) for a spherical joint."""
+    if isinstance(value, list | tuple):
+        return _vector(path, key, value, 3)
+    return _number(path, key, value)
 
 
 def _vector(path: Path, key: str, value: Any, size: int) -> tuple[float, ...]:

@@ -19,6 +19,16 @@ closures J = Phi_q, exactly Eq. (10) of the paper.  For frame closures the
 angular rows of J and of Phi_q differ by an invertible 3x3 factor on the
 manifold, which defines the same manifold and tangent space; J is what the
 dynamics (and Pinocchio) use.
+
+Lie-group state.  With ball joints (Pinocchio's spherical joint: a unit
+quaternion, nq 4, nv 3) the configuration space is not a vector space, so
+nothing here adds or subtracts configurations: x1 (-) x0 (a vector of R^{2 nv},
+:meth:`ParallelRobot.state_difference`), x (+) dx
+(:meth:`ParallelRobot.state_integrate`) and interpolation go through
+Pinocchio's ``difference``, ``integrate`` and ``interpolate``.  Every tangent
+vector, Jacobian column, tangent basis and weight lives in the velocity space
+(2 nv coordinates), and a finite-difference perturbation along a tangent
+vector dx is ``state_integrate(x, eps * dx)``.
 """
 
 from __future__ import annotations
@@ -40,6 +50,7 @@ from parallel_lqr.description import (
     load_description,
 )
 from parallel_lqr.errors import AssemblyError, DynamicsError, RobotDescriptionError
+from parallel_lqr.joints import random_configuration, replace_joints, universal_names
 
 if TYPE_CHECKING:
     from parallel_lqr.dynamics import ConstrainedDynamics, Equilibrium
@@ -153,6 +164,9 @@ class ParallelRobot:
         self._check_joints()
         self.actuated_names = description.actuated
         self.actuated_v = self._actuated_indices()
+        self.actuated_q = np.array(
+            [self.model.joints[self.model.getJointId(n)].idx_q for n in self.actuated_names], int
+        )
         self.passive_v = np.array(
             [i for i in range(self.model.nv) if i not in set(self.actuated_v.tolist())], dtype=int
         )
@@ -188,7 +202,89 @@ class ParallelRobot:
 
     @property
     def nx(self) -> int:
+        """Size of a state vector x = (q, v), nq + nv."""
         return self.nq + self.nv
+
+    @property
+    def ndx(self) -> int:
+        """Size of a tangent vector of the state space, 2 nv."""
+        return 2 * self.nv
+
+    @cached_property
+    def velocity_names(self) -> tuple[str, ...]:
+        """One label per velocity coordinate: the joint name, ``joint:x|y|z`` for a ball."""
+        out: list[str] = []
+        for name, joint in zip(self.joint_names, self.model.joints[1:], strict=True):
+            out += [name] if joint.nv == 1 else [f"{name}:{a}" for a in "xyz"[: joint.nv]]
+        return tuple(out)
+
+    @cached_property
+    def velocity_joints(self) -> tuple[str, ...]:
+        """The joint name of each velocity coordinate (nv entries)."""
+        out: list[str] = []
+        for name, joint in zip(self.joint_names, self.model.joints[1:], strict=True):
+            out += [name] * joint.nv
+        return tuple(out)
+
+    @cached_property
+    def configuration_names(self) -> tuple[str, ...]:
+        """One label per configuration coordinate: ``joint:qx|qy|qz|qw`` for a ball."""
+        out: list[str] = []
+        for name, joint in zip(self.joint_names, self.model.joints[1:], strict=True):
+            out += [name] if joint.nq == 1 else [f"{name}:q{a}" for a in "xyzw"[: joint.nq]]
+        return tuple(out)
+
+    # ------------------------------------------------------ Lie-group state
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """q1 (-) q0: the velocity (nv) that takes q0 to q1 in unit time."""
+        return pin.difference(self.model, self._check_q(q0), self._check_q(q1))
+
+    def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """q (+) dq: q moved along the tangent vector dq (nv) for unit time."""
+        return pin.integrate(self.model, self._check_q(q), np.asarray(dq, dtype=float))
+
+    def state_difference(self, x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
+        """x1 (-) x0 in R^{2 nv}: (difference of configurations, v1 - v0)."""
+        q0, v0 = self.split(x0)
+        q1, v1 = self.split(x1)
+        return np.concatenate([pin.difference(self.model, q0, q1), v1 - v0])
+
+    def state_integrate(self, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+        """x (+) dx: configuration integrated along dx[:nv], velocity plus dx[nv:]."""
+        q, v = self.split(x)
+        dx = np.asarray(dx, dtype=float)
+        if dx.shape != (self.ndx,):
+            raise DynamicsError(f"expected a tangent vector of shape ({self.ndx},), got {dx.shape}")
+        n = self.nv
+        return np.concatenate([pin.integrate(self.model, q, dx[:n]), v + dx[n:]])
+
+    def state_interpolate(self, x0: np.ndarray, x1: np.ndarray, s: float) -> np.ndarray:
+        """The state a fraction s in [0, 1] of the way from x0 to x1 (geodesic in q)."""
+        q0, v0 = self.split(x0)
+        q1, v1 = self.split(x1)
+        return np.concatenate(
+            [pin.interpolate(self.model, q0, q1, float(s)), v0 + float(s) * (v1 - v0)]
+        )
+
+    def state_transport(self, x: np.ndarray) -> np.ndarray:
+        """Extra term of the error dynamics along a moving reference (2 nv x 2 nv).
+
+        For e = x (-) x_ref(t) with x_ref moving at velocity v, de/dt =
+        (g_x + C) e + g_u du to first order, with C = d/dh dIntegrate_q(q, h v)
+        at h = 0 in the (q, q) block: -[omega]x for a ball joint turning at
+        omega, zero for revolute and prismatic joints (and at rest).
+        """
+        q, v = self.split(x)
+        n = self.nv
+        out = np.zeros((self.ndx, self.ndx))
+        if self.nq == n or not np.any(v):
+            return out
+        h = 1e-6
+        arg0 = pin.ArgumentPosition.ARG0
+        plus = pin.dIntegrate(self.model, q, h * v, arg0)
+        minus = pin.dIntegrate(self.model, q, -h * v, arg0)
+        out[:n, :n] = (plus - minus) / (2 * h)
+        return out
 
     @property
     def state_dim(self) -> int:
@@ -197,7 +293,7 @@ class ParallelRobot:
 
     @property
     def passive_names(self) -> tuple[str, ...]:
-        return tuple(self.joint_names[i] for i in self.passive_v)
+        return tuple(self.velocity_names[i] for i in self.passive_v)
 
     # -------------------------------------------------------------- kinematics
     def _kinematics(self, q: np.ndarray) -> None:
@@ -404,7 +500,7 @@ class ParallelRobot:
                 f"expected {self.nu} actuated joint values ({', '.join(self.actuated_names)}), "
                 f"got shape {np.shape(q_actuated)}"
             )
-        q[self.actuated_v] = values
+        q[self.actuated_q] = values
         sol = self._gauss_newton(q, self.passive_v, tol, max_iter)
         if sol.residual > ASSEMBLY_TOL:
             raise AssemblyError(
@@ -419,7 +515,12 @@ class ParallelRobot:
     def _gauss_newton(
         self, q: np.ndarray, columns: np.ndarray | None, tol: float, max_iter: int
     ) -> KinematicsSolution:
-        """Minimum-norm Gauss-Newton on Phi(q) = 0 over ``columns`` of q (all if None)."""
+        """Minimum-norm Gauss-Newton on Phi(q) = 0 over velocity ``columns`` (all if None).
+
+        Steps are tangent vectors, applied with Pinocchio's ``integrate`` when
+        the configuration holds quaternions (nq != nv).
+        """
+        vector = self.nq == self.nv
         res = self.residual(q)
         norm = float(np.linalg.norm(res))
         it = 0
@@ -428,11 +529,17 @@ class ParallelRobot:
             step = _min_norm_solve(jac if columns is None else jac[:, columns], res)
             alpha = 1.0
             while True:
-                trial = q.copy()
-                if columns is None:
-                    trial -= alpha * step
+                if not vector:
+                    full = step if columns is None else np.zeros(self.nv)
+                    if columns is not None:
+                        full[columns] = step
+                    trial = pin.integrate(self.model, q, -alpha * full)
                 else:
-                    trial[columns] -= alpha * step
+                    trial = q.copy()
+                    if columns is None:
+                        trial -= alpha * step
+                    else:
+                        trial[columns] -= alpha * step
                 trial_res = self.residual(trial)
                 trial_norm = float(np.linalg.norm(trial_res))
                 if trial_norm < norm or alpha < 1e-4:
@@ -459,15 +566,40 @@ class ParallelRobot:
         """The first pose of the description, or None when it has none."""
         return self.pose_names[0] if self.pose_names else None
 
-    def configuration(self, values: dict[str, float] | None = None) -> np.ndarray:
-        """Configuration vector from joint values by name; others take their URDF zero."""
+    def configuration(
+        self, values: dict[str, float | tuple[float, ...]] | None = None
+    ) -> np.ndarray:
+        """Configuration vector from joint values by name; others take their URDF zero.
+
+        A one-degree-of-freedom joint takes a number [rad or m], a ball joint a
+        rotation vector of 3 numbers [rad].
+        """
         q = pin.neutral(self.model)
         for joint, value in (values or {}).items():
             if joint not in self.joint_names:
                 raise DynamicsError(
                     f"unknown joint {joint!r}; joints are: {', '.join(self.joint_names)}"
                 )
-            q[self.model.joints[self.model.getJointId(joint)].idx_q] = value
+            model_joint = self.model.joints[self.model.getJointId(joint)]
+            iq = model_joint.idx_q
+            if model_joint.nq == 1:
+                if not np.isscalar(value):
+                    raise RobotDescriptionError(
+                        self.description.path,
+                        f"poses: {joint}",
+                        f"expected one number for this one-degree-of-freedom joint, got {value!r}",
+                    )
+                q[iq] = value
+            else:
+                if np.shape(value) != (3,):
+                    raise RobotDescriptionError(
+                        self.description.path,
+                        f"poses: {joint}",
+                        "expected a rotation vector [rx, ry, rz] (rad) for this ball joint, "
+                        f"got {value!r}",
+                    )
+                quat = pin.Quaternion(pin.exp3(np.asarray(value, dtype=float)))
+                q[iq : iq + 4] = quat.coeffs()
         return q
 
     def pose(self, name: str | None = None) -> np.ndarray:
@@ -490,10 +622,17 @@ class ParallelRobot:
             values = self.description.poses[name].joints
             for joint in values:
                 if joint not in self.joint_names:
+                    kind = self.description.joint_types.get(joint, "")
+                    hint = (
+                        f" ({joint!r} is a universal joint: "
+                        f"{' and '.join(universal_names(joint, kind))})"
+                        if kind.startswith("universal_")
+                        else ""
+                    )
                     raise RobotDescriptionError(
                         self.description.path,
                         f"poses.{name}.{joint}",
-                        f"unknown joint; joints are: {', '.join(self.joint_names)}",
+                        f"unknown joint{hint}; joints are: {', '.join(self.joint_names)}",
                     )
             try:
                 self._poses[name] = self.project_configuration(self.configuration(values))
@@ -607,12 +746,14 @@ class ParallelRobot:
     def _check_joints(self) -> None:
         for j in range(1, self.model.njoints):
             joint = self.model.joints[j]
-            if joint.nq != 1 or joint.nv != 1:
+            spherical = joint.shortname() == "JointModelSpherical"
+            if not spherical and (joint.nq != 1 or joint.nv != 1):
                 raise RobotDescriptionError(
                     self.description.urdf,
                     f"joint {self.model.names[j]}",
                     f"joint type {joint.shortname()} is not supported; use revolute, "
-                    "prismatic or fixed joints (one degree of freedom each)",
+                    "prismatic or fixed joints (one degree of freedom each), or spherical and "
+                    "universal joints through the description's joint_types",
                 )
 
     def _actuated_indices(self) -> np.ndarray:
@@ -632,7 +773,15 @@ class ParallelRobot:
                     f"unknown joint {name!r}{hint}; "
                     f"movable joints are: {', '.join(self.joint_names)}",
                 )
-            out.append(self.model.joints[self.model.getJointId(name)].idx_v)
+            joint = self.model.joints[self.model.getJointId(name)]
+            if joint.nv != 1:
+                raise RobotDescriptionError(
+                    self.description.path,
+                    f"{key}[{i}]",
+                    f"joint {name!r} is a ball joint ({joint.nv} degrees of freedom); "
+                    "an actuated joint must be revolute or prismatic",
+                )
+            out.append(joint.idx_v)
         return np.array(out, dtype=int)
 
     def _add_closure_frames(self) -> list[LoopClosure]:
@@ -714,11 +863,8 @@ class ParallelRobot:
             # a few assembled neighbours, to see the generic rank near this one
             for _ in range(2):
                 try:
-                    samples.append(
-                        self.project_configuration(
-                            q + 0.05 * rng.standard_normal(self.nq), max_iter=50
-                        )
-                    )
+                    near = pin.integrate(self.model, q, 0.05 * rng.standard_normal(self.nv))
+                    samples.append(self.project_configuration(near, max_iter=50))
                 except AssemblyError:
                     pass
         if not samples:
@@ -735,11 +881,7 @@ class ParallelRobot:
         return np.sort(piv[:best_rank]), best_rank
 
     def _random_configuration(self, rng: np.random.Generator) -> np.ndarray:
-        low = np.maximum(self.model.lowerPositionLimit, -np.pi)
-        high = np.minimum(self.model.upperPositionLimit, np.pi)
-        bad = ~(high > low)
-        low[bad], high[bad] = -np.pi, np.pi
-        return rng.uniform(low, high)
+        return random_configuration(self.model, rng)
 
     def _end_effector_frame(self) -> int | None:
         name = self.description.end_effector
@@ -778,6 +920,19 @@ def _build_model(description: RobotDescription, urdf_xml: str | None) -> pin.Mod
     except (RuntimeError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise RobotDescriptionError(path, None, f"the URDF does not parse: {first}") from None
+    replaced = description.joint_types
+    if replaced:
+        key = "joint_name" if description.dialect == "gepetto" else "joint_types"
+        names = [model.names[j] for j in range(1, model.njoints)]
+        for i, joint in enumerate(replaced):
+            if joint not in names:
+                where = f"{key}[{i}]" if description.dialect == "gepetto" else f"{key}.{joint}"
+                raise RobotDescriptionError(
+                    description.path,
+                    where,
+                    f"unknown joint {joint!r}; movable URDF joints are: {', '.join(names)}",
+                )
+        model = replace_joints(model, replaced)
     if model.nv == 0:
         raise RobotDescriptionError(path, None, "the URDF has no movable joint")
     return model
