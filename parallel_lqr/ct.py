@@ -56,8 +56,7 @@ class ComputedTorque:
         self.kp = omega**2
         self.kd = 2 * zeta * omega
         self.last_condition = 1.0
-        idx = robot.actuated_v
-        self._iq, self._iv = idx, robot.nq + idx
+        self._iq, self._iv = robot.actuated_q, robot.nq + robot.actuated_v
         if not hasattr(reference, "at"):
             x_ref = np.asarray(reference, dtype=float)
             robot.split(x_ref)

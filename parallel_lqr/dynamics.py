@@ -455,15 +455,29 @@ class ConstrainedDynamics:
         *,
         eps: float = 1e-6,
     ) -> Linearization:
-        """g_x and g_u by central finite differences (the baseline of the benchmarks)."""
+        """g_x and g_u by central finite differences (the baseline of the benchmarks).
+
+        Perturbations follow the tangent coordinates, x (+) eps e_i (Pinocchio's
+        ``integrate``), so g_x is (2 nv x 2 nv) like :meth:`derivatives`.
+        """
         x = np.asarray(x, dtype=float)
         u = self._check_u(u)
-        g_x = np.empty((x.size, x.size))
-        for i in range(x.size):
-            dx = np.zeros(x.size)
-            dx[i] = eps
-            g_x[:, i] = (self.g(x + dx, u, external) - self.g(x - dx, u, external)) / (2 * eps)
-        g_u = np.empty((x.size, u.size))
+        robot = self.robot
+        ndx = 2 * robot.nv
+        g_x = np.empty((ndx, ndx))
+        if robot.nq == robot.nv:  # vector space: plain addition is the retraction
+            for i in range(ndx):
+                dx = np.zeros(ndx)
+                dx[i] = eps
+                g_x[:, i] = (self.g(x + dx, u, external) - self.g(x - dx, u, external)) / (2 * eps)
+        else:
+            for i in range(ndx):
+                dx = np.zeros(ndx)
+                dx[i] = eps
+                plus = self.g(robot.state_integrate(x, dx), u, external)
+                minus = self.g(robot.state_integrate(x, -dx), u, external)
+                g_x[:, i] = (plus - minus) / (2 * eps)
+        g_u = np.empty((ndx, u.size))
         for i in range(u.size):
             du = np.zeros(u.size)
             du[i] = eps

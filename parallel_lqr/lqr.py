@@ -56,10 +56,12 @@ def weights(
     k_q = defaults["k_q"] if k_q is None else k_q
     k_v = defaults["k_v"] if k_v is None else k_v
     k_u = defaults["k_u"] if k_u is None else k_u
+    # weights live in the velocity space: a ball joint's weight applies to its 3 rates
+    per_coordinate = np.array([robot.joint_names.index(j) for j in robot.velocity_joints], int)
     q_diag = np.concatenate(
         [
-            _per_name(k_q, robot.joint_names, 0.0, "k_q"),
-            _per_name(k_v, robot.joint_names, 0.0, "k_v"),
+            _per_name(k_q, robot.joint_names, 0.0, "k_q")[per_coordinate],
+            _per_name(k_v, robot.joint_names, 0.0, "k_v")[per_coordinate],
         ]
     )
     r_diag = _per_name(k_u, robot.actuated_names, 1.0, "k_u")
@@ -219,7 +221,7 @@ def lqr_full_state(
     loop closures it is not: the constraint directions are marginal modes the
     actuators cannot move, and :class:`NotStabilizableError` says so.
     """
-    q, r = check_weights(q, r, robot.nx, robot.nu)
+    q, r = check_weights(q, r, robot.ndx, robot.nu)
     lin = robot.dynamics.derivatives(x0, u0)
     report = stabilizability(lin.g_x, lin.g_u)
     if not report.stabilizable:
@@ -305,7 +307,7 @@ class FixedPointLQR:
         robot.dynamics._check_u(u0)
         q_default, r_default = weights(robot, k_q, k_v, k_u)
         Q, R = check_weights(
-            q_default if Q is None else Q, r_default if R is None else R, robot.nx, robot.nu
+            q_default if Q is None else Q, r_default if R is None else R, robot.ndx, robot.nu
         )
         self.robot = robot
         a, b, u_basis = tangent_linearization(robot, x0, u0)
@@ -345,10 +347,14 @@ class FixedPointLQR:
             stabilizability=report,
         )
         self._x0, self._u0, self._g = x0, u0, self.result.G
+        self._vector = robot.nq == robot.nv
+        self._difference = robot.state_difference
 
     def __call__(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """u = u0 - K~ U^T (x - x0)."""
-        return self._u0 - self._g @ (x - self._x0)
+        """u = u0 - K~ U^T (x (-) x0)."""
+        if self._vector:  # plain subtraction is x (-) x0 on a vector space
+            return self._u0 - self._g @ (x - self._x0)
+        return self._u0 - self._g @ self._difference(self._x0, x)
 
 
 @dataclass(frozen=True)
@@ -405,7 +411,7 @@ def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.nd
     """
     times = reference.times
     n_knots = times.size
-    nx, d = robot.nx, robot.state_dim
+    nx, d = robot.ndx, robot.state_dim
     f_all = np.array([robot.state_constraint_jacobian(x) for x in reference.states])
     f_dot = np.gradient(f_all, times, axis=0)
     u_all = np.empty((n_knots, nx, d))
@@ -474,7 +480,7 @@ class TrajectoryLQR:
             )
         q_default, r_default = weights(robot, k_q, k_v, k_u)
         Q, R = check_weights(
-            q_default if Q is None else Q, r_default if R is None else R, robot.nx, robot.nu
+            q_default if Q is None else Q, r_default if R is None else R, robot.ndx, robot.nu
         )
         self.robot, self.reference = robot, reference
         for k in (0, -1):  # a held equilibrium at either end must be stabilizable
@@ -496,7 +502,9 @@ class TrajectoryLQR:
         b_all = np.empty((n_knots, d, robot.nu))
         for k in range(n_knots):
             lin = robot.dynamics.derivatives(reference.states[k], reference.actions[k])
-            a_all[k] = ud_all[k].T @ u_all[k] + u_all[k].T @ lin.g_x @ u_all[k]
+            # error dynamics of x (-) x0(t): g_x plus the transport term of ball joints
+            a_k = lin.g_x + robot.state_transport(reference.states[k])
+            a_all[k] = ud_all[k].T @ u_all[k] + u_all[k].T @ a_k @ u_all[k]
             b_all[k] = u_all[k].T @ lin.g_u
         t_lin = time.perf_counter()
         q_all = np.einsum("kia,ij,kjb->kab", u_all, Q, u_all)
@@ -528,6 +536,7 @@ class TrajectoryLQR:
         )
         self._gains = g_all
         self._dg = np.diff(g_all, axis=0)
+        self._vector = robot.nq == robot.nv
         self._dx = np.diff(reference.states, axis=0)
         self._du = np.diff(reference.actions, axis=0)
 
@@ -546,13 +555,20 @@ class TrajectoryLQR:
         return q_final
 
     def __call__(self, x: np.ndarray, t: float) -> np.ndarray:
-        """u = u0(t) - K~(t) U(t)^T (x - x0(t)), gains and reference linear between knots."""
+        """u = u0(t) - K~(t) U(t)^T (x (-) x0(t)), gains and reference linear between knots.
+
+        The reference state is interpolated on the manifold (Pinocchio's
+        ``interpolate``) when the configuration is not a vector space.
+        """
         k, w = self.reference.locate(t)
         ref = self.reference
-        x0 = ref.states[k] + w * self._dx[k]
         u0 = ref.actions[k] + w * self._du[k]
         gain = self._gains[k] + w * self._dg[k]
-        return u0 - gain @ (x - x0)
+        if self._vector:
+            return u0 - gain @ (x - (ref.states[k] + w * self._dx[k]))
+        robot = self.robot
+        x0 = robot.state_interpolate(ref.states[k], ref.states[k + 1], w)
+        return u0 - gain @ robot.state_difference(x0, x)
 
 
 def riccati_backward(

@@ -14,12 +14,14 @@ import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from parallel_lqr.errors import AssemblyError, DynamicsError, SimulationDiverged
+from parallel_lqr.integration import rk4_step
 
 if TYPE_CHECKING:
     from parallel_lqr.robot import ParallelRobot
@@ -267,6 +269,8 @@ def simulate(
     rng = np.random.default_rng(seed)
     ee = plant.end_effector
     nq = plant.nq
+    # the RK4 stages move along the manifold: Pinocchio's integrate for ball joints
+    add = plant.state_integrate if plant.nq != plant.nv else None
 
     times = np.empty(n_steps + 1)
     states = np.empty((n_steps + 1, plant.nx))
@@ -301,9 +305,13 @@ def simulate(
             break
         seen = x
         if noise:
-            seen = x.copy()
-            seen[:nq] += noise * rng.standard_normal(nq)
-            seen[nq:] += 10 * noise * rng.standard_normal(plant.nv)
+            if add is None:
+                seen = x.copy()
+                seen[:nq] += noise * rng.standard_normal(nq)
+                seen[nq:] += 10 * noise * rng.standard_normal(plant.nv)
+            else:
+                scale = np.repeat([noise, 10 * noise], plant.nv)
+                seen = add(x, scale * rng.standard_normal(2 * plant.nv))
         u_cmd = np.asarray(controller(seen, t), dtype=float)
         if delay:
             queue.append(u_cmd)
@@ -319,7 +327,7 @@ def simulate(
         actions[k] = u
         try:
             for _ in range(substeps):
-                x = _rk4(dyn, x, u, h, external)
+                x = _rk4(dyn, x, u, h, external, add)
             residuals[k + 1] = float(np.linalg.norm(plant.state_constraint(x)))
             if not math.isfinite(x @ x):
                 raise FloatingPointError("non-finite state")
@@ -359,12 +367,16 @@ def simulate(
     return result
 
 
-def _rk4(dyn: Any, x: np.ndarray, u: np.ndarray, h: float, external: dict) -> np.ndarray:
-    k1 = dyn.g(x, u, external)
-    k2 = dyn.g(x + 0.5 * h * k1, u, external)
-    k3 = dyn.g(x + 0.5 * h * k2, u, external)
-    k4 = dyn.g(x + h * k3, u, external)
-    return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+def _rk4(
+    dyn: Any, x: np.ndarray, u: np.ndarray, h: float, external: dict, add: Any = None
+) -> np.ndarray:
+    """One RK4 step of the plant with u held, through the retraction ``add`` (ball joints)."""
+    return rk4_step(partial(_field, dyn, u, external), 0.0, x, h, add)
+
+
+def _field(dyn: Any, u: np.ndarray, external: dict, t: float, x: np.ndarray) -> np.ndarray:
+    """The closed-loop vector field over one control period (u held)."""
+    return dyn.g(x, u, external)
 
 
 def _wrench(force: Sequence[float]) -> np.ndarray:

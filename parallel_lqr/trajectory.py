@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,11 @@ class Trajectory:
         Names of the configuration and action entries (for files and plots).
     meta:
         Free-form metadata (robot name, task, crossing times, ...).
+    interpolate:
+        ``interpolate(x0, x1, s)`` between knots; linear when not given.  A
+        robot with ball joints passes
+        :meth:`~parallel_lqr.robot.ParallelRobot.state_interpolate`, so that
+        interpolated quaternions stay unit (Pinocchio's ``interpolate``).
     """
 
     times: np.ndarray
@@ -35,6 +41,9 @@ class Trajectory:
     joint_names: tuple[str, ...] = ()
     actuated_names: tuple[str, ...] = ()
     meta: dict[str, Any] = field(default_factory=dict)
+    interpolate: Callable[[np.ndarray, np.ndarray, float], np.ndarray] | None = field(
+        default=None, compare=False, repr=False
+    )
 
     def __post_init__(self) -> None:
         times = np.asarray(self.times, dtype=float)
@@ -86,6 +95,8 @@ class Trajectory:
         """Linearly interpolated (x0(t), u0(t)); held constant outside [t0, tf]."""
         k, w = self.locate(t)
         s, a = self.states, self.actions
+        if self.interpolate is not None:
+            return self.interpolate(s[k], s[k + 1], w), a[k] + w * (a[k + 1] - a[k])
         return s[k] + w * (s[k + 1] - s[k]), a[k] + w * (a[k + 1] - a[k])
 
     def resample(self, dt: float) -> Trajectory:
@@ -96,7 +107,13 @@ class Trajectory:
         states = np.array([self.at(t)[0] for t in times])
         actions = np.array([self.at(t)[1] for t in times])
         return Trajectory(
-            times, states, actions, self.joint_names, self.actuated_names, dict(self.meta)
+            times,
+            states,
+            actions,
+            self.joint_names,
+            self.actuated_names,
+            dict(self.meta),
+            self.interpolate,
         )
 
     @classmethod
@@ -161,9 +178,12 @@ class Trajectory:
         raise TrajectoryError(f"{path}: expected a .npz or .csv file")
 
     def _state_labels(self) -> list[str]:
-        n = self.nx // 2
-        names = list(self.joint_names) if len(self.joint_names) == n else [str(i) for i in range(n)]
-        return [f"q:{j}" for j in names] + [f"v:{j}" for j in names]
+        # joint_names label the configuration entries; with ball joints nq > nv
+        n_q = len(self.joint_names) if 0 < len(self.joint_names) < self.nx else self.nx // 2
+        n_v = self.nx - n_q
+        names = list(self.joint_names) if self.joint_names else [str(i) for i in range(n_q)]
+        v_names = names if n_v == n_q else [str(i) for i in range(n_v)]
+        return [f"q:{j}" for j in names] + [f"v:{j}" for j in v_names]
 
     def _action_labels(self) -> list[str]:
         names = self.actuated_names if len(self.actuated_names) == self.nu else range(self.nu)
