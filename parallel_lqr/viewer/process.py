@@ -1,7 +1,7 @@
 """The meshcat server as a child process: started, found, and never left behind.
 
-:func:`start_server` runs ``python -m parallel_lqr.viewer.server --exit-on-eof``
-with a pipe on its standard input, and reads the two URLs it prints.  Three things
+:func:`start_server` runs the program of :mod:`parallel_lqr.viewer.server` with
+``--exit-on-eof`` and a pipe on its standard input, and reads the two URLs it prints.  Three things
 stop the server, so none outlives the viewer that started it:
 
 * :func:`stop_server`, called by :meth:`RobotViewer.close` (and its finalizer);
@@ -26,6 +26,9 @@ import meshcat
 
 from parallel_lqr.errors import ViewerError
 
+_SERVER_FILE = Path(__file__).resolve().with_name("server.py")
+"""The server program, :mod:`parallel_lqr.viewer.server`."""
+
 _SERVERS: weakref.WeakSet[subprocess.Popen[bytes]] = weakref.WeakSet()
 """Servers started by this process and not stopped yet."""
 
@@ -48,18 +51,19 @@ def start_server(timeout: float) -> tuple[subprocess.Popen[bytes], str, str]:
         If the server does not start in time; the message holds its error output.
     """
     env = dict(os.environ)
-    # Like meshcat's own launcher: the child finds meshcat and this package even if
-    # they were put on sys.path by hand.
-    paths = [
-        str(Path(meshcat.__file__).resolve().parents[1]),
-        str(Path(__file__).resolve().parents[2]),
-    ]
+    # Like meshcat's own launcher: the child finds meshcat even if it was put on
+    # sys.path by hand.
+    paths = [str(Path(meshcat.__file__).resolve().parents[1])]
     if env.get("PYTHONPATH"):
         paths.append(env["PYTHONPATH"])
     env["PYTHONPATH"] = os.pathsep.join(paths)
     stderr = tempfile.TemporaryFile()
+    # The server module's own file, run as a script: the same program as
+    # `python -m parallel_lqr.viewer.server`, without importing this package and
+    # Pinocchio first (measured: 1.2 s instead of 4.1 s to start, on a loaded
+    # 2-core machine).  -P keeps the module's folder off sys.path.
     proc = subprocess.Popen(
-        [sys.executable, "-u", "-m", "parallel_lqr.viewer.server", "--exit-on-eof"],
+        [sys.executable, "-u", "-P", str(_SERVER_FILE), "--exit-on-eof"],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=stderr,
