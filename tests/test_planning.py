@@ -7,9 +7,10 @@ import pytest
 import yaml
 from scipy.integrate import solve_ivp
 
-from parallel_lqr import DynamicsError, TrajectoryError
+from parallel_lqr import DynamicsError, TrajectoryError, load_robot
 from parallel_lqr import planning as P
 from parallel_lqr.integration import rk4_step
+from parallel_lqr.tangent import null_space
 from parallel_lqr.trajectory import Trajectory
 
 from .conftest import ROOT
@@ -305,3 +306,46 @@ def test_action_derivatives_of_the_wrong_shape_are_rejected(five_bar):
     profile = P.TorqueProfile([0.0, 0.1], [[0.0, 0.0]] * 2)
     with pytest.raises(TrajectoryError, match=r"du_dp must have shape \(21, 2, P\)"):
         P.integrate_with_sensitivities(five_bar, x0, profile, 0.1, 5e-3, np.zeros((20, 2, 3)))
+
+
+# ------------------------------------------------------- quaternions (nq != nv)
+BALL = ROOT / "tests" / "data" / "rssr" / "rssr_ball.yaml"
+
+
+@pytest.fixture(scope="module")
+def ball_robot():
+    return load_robot(BALL)
+
+
+def ball_state(robot, seed=5, spread=0.3):
+    rng = np.random.default_rng(seed)
+    q = robot.project_configuration(
+        robot.integrate(robot.pose(), spread * rng.standard_normal(robot.nv))
+    )
+    v = null_space(robot.velocity_jacobian(q)) @ rng.standard_normal(
+        robot.nv - robot.constraint_rank
+    )
+    return np.concatenate([q, v])
+
+
+def test_integrate_moves_a_ball_joint_robot_along_its_retraction(ball_robot):
+    assert ball_robot.nq != ball_robot.nv
+    x0 = ball_state(ball_robot)
+    rollout = P.integrate(ball_robot, x0, P.TorqueProfile([0.0, 0.5], np.zeros((2, 1))), 0.5)
+    assert not rollout.diverged
+    quat = rollout.states[:, 1:5]  # the ball joint, after the crank
+    assert np.abs(np.linalg.norm(quat, axis=1) - 1.0).max() < 1e-12
+    assert max(np.linalg.norm(ball_robot.state_constraint(x)) for x in rollout.states) < 1e-9
+    # unactuated and undamped: RK4 at 1 ms with projection keeps the energy
+    energy = np.array([ball_robot.dynamics.energy(x) for x in rollout.states])
+    assert np.abs(energy - energy[0]).max() < 1e-6 * max(1.0, abs(energy[0]))
+
+
+def test_single_shooting_refuses_a_robot_with_quaternions(ball_robot):
+    x0 = ball_state(ball_robot)
+    with pytest.raises(TrajectoryError, match=r"needs nq = nv.*nq 6, nv 5"):
+        P.plan_shooting(ball_robot, x0, [], 0.1, 2, dt=0.05)
+    du = np.zeros((3, 1, 2))
+    profile = P.TorqueProfile([0.0, 0.1], np.zeros((2, 1)))
+    with pytest.raises(TrajectoryError, match="need nq = nv"):
+        P.integrate_with_sensitivities(ball_robot, x0, profile, 0.1, 0.05, du)

@@ -12,6 +12,10 @@ g_x, g_u of every stage (:meth:`ConstrainedDynamics.derivatives`): explicit
 Runge-Kutta methods commute with differentiation, so this is exactly the
 derivative of the discrete step.  The projection after each step contributes
 its own derivative (:func:`projection_derivative`).
+
+With ball joints (quaternions in q, nq != nv) :func:`integrate` moves the stages
+along the robot's retraction (:meth:`ParallelRobot.state_integrate`), as the
+simulator does; the sensitivities, written in coordinates, need nq = nv.
 """
 
 from __future__ import annotations
@@ -167,8 +171,22 @@ def integrate_with_sensitivities(
     rollout, sensitivities
         The rollout, and X_k = dx_k/dp (N', nx, P), tangent to the state
         manifold (F_x X_k = 0); N' < N when the rollout diverged.
+
+    Raises
+    ------
+    TrajectoryError
+        When ``duration`` is not a multiple of ``dt``, ``du_dp`` has the wrong
+        shape, or the configuration holds quaternions (nq != nv).
+    DynamicsError
+        When ``x_start`` has the wrong shape or is off the state manifold.
     """
     check_grid(duration, dt, "duration")
+    if robot.nq != robot.nv:
+        raise TrajectoryError(
+            f"{robot.name}: the shooting sensitivities are written in coordinates and need "
+            f"nq = nv, but the configuration has quaternions (nq {robot.nq}, nv {robot.nv}); "
+            "integrate() works on it"
+        )
     n = int(round(duration / dt)) + 1
     if du_dp.ndim != 3 or du_dp.shape[:2] != (n, robot.nu):
         raise TrajectoryError(
@@ -205,11 +223,13 @@ def _rollout(
     x = np.asarray(x_start, dtype=float)
     states[0], signs[0] = x, robot.singularity_sign(x[:nq])
     sens = None if du_dp is None else np.zeros((n + 1, nx, du_dp.shape[2]))
+    # quaternions (ball joints): stages move along the retraction, as in the simulator
+    add = robot.state_integrate if robot.nq != robot.nv else None
     for k in range(n):
         u = (actions[k], 0.5 * (actions[k] + actions[k + 1]), actions[k + 1])
         try:
             if sens is None:
-                x = rk4_step(lambda s, y, u=u: dyn.g(y, _stage(u, s, dt)), 0.0, x, dt)
+                x = rk4_step(lambda s, y, u=u: dyn.g(y, _stage(u, s, dt)), 0.0, x, dt, add)
             else:
                 b = (du_dp[k], 0.5 * (du_dp[k] + du_dp[k + 1]), du_dp[k + 1])
                 shape = sens[k].shape
@@ -236,20 +256,21 @@ def _rollout(
 
 
 def projection_derivative(robot: ParallelRobot, x: np.ndarray) -> np.ndarray:
-    """Derivative (nx, nx) of :meth:`ParallelRobot.project_state` at a state on the manifold.
+    """Derivative (2 nv, 2 nv) of :meth:`ParallelRobot.project_state` at a state on the
+    manifold, in tangent coordinates.
 
     [dq; dv] -> [P dq; (I - J^+ J) dv - J^+ d(J v)/dq P dq], P = I - Phi_q^+ Phi_q,
     which maps any perturbation into the tangent space (F_x X = 0).
     """
-    nq, r = robot.nq, robot.constraint_rank
-    f_x = robot.state_constraint_jacobian(x)
-    phi_q, jv_q, j = f_x[:r, :nq], f_x[r:, :nq], f_x[r:, nq:]
-    p_q = np.eye(nq) - np.linalg.pinv(phi_q) @ phi_q
+    nv, r = robot.nv, robot.constraint_rank
+    f_x = robot.state_constraint_jacobian(x)  # (2 r, 2 nv): tangent coordinates
+    phi_q, jv_q, j = f_x[:r, :nv], f_x[r:, :nv], f_x[r:, nv:]
+    p_q = np.eye(nv) - np.linalg.pinv(phi_q) @ phi_q
     j_pinv = np.linalg.pinv(j)
-    out = np.zeros((robot.nx, robot.nx))
-    out[:nq, :nq] = p_q
-    out[nq:, :nq] = -j_pinv @ jv_q @ p_q
-    out[nq:, nq:] = np.eye(robot.nv) - j_pinv @ j
+    out = np.zeros((2 * nv, 2 * nv))
+    out[:nv, :nv] = p_q
+    out[nv:, :nv] = -j_pinv @ jv_q @ p_q
+    out[nv:, nv:] = np.eye(nv) - j_pinv @ j
     return out
 
 

@@ -167,12 +167,19 @@ def plan_shooting(
     Raises
     ------
     TrajectoryError
-        For inconsistent sizes, steps or bounds, and when scipy fails.
+        For inconsistent sizes, steps or bounds, a robot with quaternions in its
+        configuration (nq != nv), and when scipy fails.
     DynamicsError
         When ``x_start`` has the wrong shape or is off the state manifold.
     """
     started = time.perf_counter()
     x_start = check_state(robot, x_start)
+    if robot.nq != robot.nv:
+        raise TrajectoryError(
+            f"{robot.name}: single shooting needs nq = nv (its sensitivities and goal "
+            f"derivatives are written in coordinates); this configuration has quaternions "
+            f"(nq {robot.nq}, nv {robot.nv})"
+        )
     if duration <= 0:
         raise TrajectoryError(f"duration must be positive, got {duration} s")
     if n_knots < 2:
