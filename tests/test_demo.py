@@ -21,10 +21,12 @@ THROW = FIVE_BAR.parent / "throw.npz"
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
+    """The full demo (55 s on a loaded 2-core machine): the tests that use it are slow."""
     out = tmp_path_factory.mktemp("demo")
     return out, run_demo(out, progress=False)
 
 
+@pytest.mark.slow
 def test_demo_writes_figures_animations_records_and_summary(demo):
     out, summary = demo
     for stem in ("case_a_lqr", "case_a_ct"):
@@ -37,6 +39,7 @@ def test_demo_writes_figures_animations_records_and_summary(demo):
     assert not ct["recovered"] and ct["max_commanded_action"] > 1e6
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not THROW.is_file(), reason="case B needs robots/five_bar/throw.npz")
 def test_demo_case_b_lqr_tracks_and_ct_loses_the_throw(demo):
     out, summary = demo
@@ -48,6 +51,7 @@ def test_demo_case_b_lqr_tracks_and_ct_loses_the_throw(demo):
     assert (out / "case_b.html").stat().st_size > 0 and (out / "case_b_ct.html").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_demo_animation_draws_the_robot_in_chromium(demo, browser):
     out, _ = demo
     browser.get((out / "case_a_lqr.html").as_uri())
@@ -103,6 +107,7 @@ def test_view_serves_on_loopback(tmp_path):
     assert listening_addresses(port) == []
 
 
+@pytest.mark.slow
 def test_view_writes_html_of_a_run(tmp_path, demo):
     out, _ = demo
     html = tmp_path / "run.html"

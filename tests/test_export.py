@@ -383,6 +383,7 @@ def test_joint_types_without_c_difference_are_refused():
 
 
 # ------------------------------------------------------------- in the loop
+@pytest.mark.slow  # over ~20 s on a loaded 2-core machine
 def test_case_a_with_the_compiled_law_in_the_loop_gives_the_python_record(five_bar, fixed, fixed_c):
     eq = five_bar.equilibrium("upright")
     pushes = paper_disturbances(30.0, seed=0)

@@ -48,6 +48,7 @@ def test_trajectory_lqr_refuses_a_held_unstabilizable_equilibrium(five_bar):
         TrajectoryLQR(five_bar, Trajectory.constant(eq0.x, eq0.u, 0.2, 1e-2))
 
 
+@pytest.mark.slow  # over ~20 s on a loaded 2-core machine
 def test_default_choice_uses_half_the_effort_and_gives_a_stable_loop(variant):
     q = variant.pose("upright")
     choice = choose_holding_action(variant, q)
