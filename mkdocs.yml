@@ -77,8 +77,12 @@ nav:
   - Results: results.md
   - API reference:
       - Overview: api/index.md
+      - parallel_lqr.linalg: api/linalg.md
+      - parallel_lqr.integration: api/integration.md
+      - parallel_lqr.records: api/records.md
       - parallel_lqr.description: api/description.md
       - parallel_lqr.joints: api/joints.md
+      - parallel_lqr.registry: api/registry.md
       - parallel_lqr.robot: api/robot.md
       - parallel_lqr.dynamics: api/dynamics.md
       - parallel_lqr.tangent: api/tangent.md
@@ -86,6 +90,7 @@ nav:
       - parallel_lqr.lqr: api/lqr.md
       - parallel_lqr.trajectory: api/trajectory.md
       - parallel_lqr.ct: api/ct.md
+      - parallel_lqr.plant: api/plant.md
       - parallel_lqr.simulation: api/simulation.md
       - parallel_lqr.preload: api/preload.md
       - parallel_lqr.planning: api/planning.md

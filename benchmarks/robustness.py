@@ -29,13 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
-from parallel_lqr import load_robot
+from parallel_lqr import load_robot, robot_path
 from parallel_lqr.cases import HoldOptions, hold_campaign
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import recoverable_push
 
 ROOT = Path(__file__).resolve().parents[1]
-ROBOT = ROOT / "robots" / "five_bar" / "five_bar.yaml"
+ROBOT = robot_path("five_bar")
 
 
 def largest_recovered_force(options: HoldOptions, seeds: int, high: float = 60.0) -> float:
@@ -53,7 +54,7 @@ def preload_study(preloads: list[float]) -> list[dict]:
     q = robot.pose("upright")
     rows = []
     for s in preloads:
-        eq = robot.dynamics.equilibrium(q, preload=s)
+        eq = dynamics_of(robot).equilibrium(q, preload=s)
         try:
             gain = float(np.linalg.norm(FixedPointLQR(robot, eq).result.K, 2))
         except Exception:  # noqa: BLE001 - the minimum-norm action is not stabilizable

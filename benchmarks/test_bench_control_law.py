@@ -18,6 +18,7 @@ from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import FIVE_BAR, blas_threads_limited, law_samples, swing_reference  # noqa: E402
 from parallel_lqr.ct import ComputedTorque  # noqa: E402
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR  # noqa: E402
+from parallel_lqr.preload import holding_equilibrium  # noqa: E402
 
 pytestmark = pytest.mark.benchmark(group="control law (five-bar)")
 
@@ -31,7 +32,7 @@ def _one_blas_thread():
 @pytest.fixture(scope="module")
 def laws():
     robot = load_robot(Path(FIVE_BAR))
-    eq = robot.equilibrium("home")
+    eq = holding_equilibrium(robot, "home")
     reference = swing_reference(robot, 5.0)
     samples = law_samples(robot, reference, 1000)
     return {

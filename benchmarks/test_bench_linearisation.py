@@ -9,6 +9,8 @@ pytest.importorskip("pytest_benchmark")
 
 from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import FIVE_BAR, blas_threads_limited  # noqa: E402
+from parallel_lqr.dynamics import dynamics_of  # noqa: E402
+from parallel_lqr.preload import holding_equilibrium  # noqa: E402
 
 pytestmark = pytest.mark.benchmark(group="linearisation (five-bar)")
 
@@ -23,7 +25,7 @@ def _one_blas_thread():
 def point():
     robot = load_robot(FIVE_BAR)
     rng = np.random.default_rng(1)
-    eq = robot.equilibrium("home")
+    eq = holding_equilibrium(robot, "home")
     q = robot.project_configuration(eq.x[:4] + 0.1 * rng.standard_normal(4))
     x = robot.project_state(np.concatenate([q, 0.5 * rng.standard_normal(4)]))
     return robot, x, eq.u + rng.standard_normal(2)
@@ -31,16 +33,16 @@ def point():
 
 def test_exact_derivatives(benchmark, point):
     robot, x, u = point
-    lin = benchmark(robot.dynamics.derivatives, x, u)
-    fd = robot.dynamics.finite_difference_derivatives(x, u)
+    lin = benchmark(dynamics_of(robot).derivatives, x, u)
+    fd = dynamics_of(robot).finite_difference_derivatives(x, u)
     assert np.abs(lin.g_x - fd.g_x).max() < 1e-6 * np.abs(lin.g_x).max()
 
 
 def test_finite_difference_derivatives(benchmark, point):
     robot, x, u = point
-    benchmark(robot.dynamics.finite_difference_derivatives, x, u)
+    benchmark(dynamics_of(robot).finite_difference_derivatives, x, u)
 
 
 def test_forward_dynamics(benchmark, point):
     robot, x, u = point
-    benchmark(robot.dynamics.g, x, u)
+    benchmark(dynamics_of(robot).g, x, u)

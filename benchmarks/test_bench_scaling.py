@@ -13,6 +13,7 @@ pytest.importorskip("pytest_benchmark")
 from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import blas_threads_limited, five_bar_chain, law_samples  # noqa: E402
 from parallel_lqr.ct import ComputedTorque  # noqa: E402
+from parallel_lqr.dynamics import dynamics_of  # noqa: E402
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, continuous_basis  # noqa: E402
 from parallel_lqr.trajectory import Trajectory  # noqa: E402
 
@@ -29,7 +30,7 @@ def _one_blas_thread():
 def chain(request, tmp_path_factory):
     robot = load_robot(five_bar_chain(request.param, tmp_path_factory.mktemp("chain")))
     assert robot.nv - robot.constraint_rank == robot.nu  # DoF = number of actuators
-    eq = robot.dynamics.equilibrium(robot.pose("home"))
+    eq = dynamics_of(robot).equilibrium(robot.pose("home"))
     short = Trajectory.constant(eq.x, eq.u, 0.002, 1e-3)
     return {
         "robot": robot,
@@ -43,7 +44,7 @@ def chain(request, tmp_path_factory):
 
 @pytest.mark.benchmark(group="scaling: exact derivatives")
 def test_derivatives(benchmark, chain):
-    benchmark(chain["robot"].dynamics.derivatives, chain["eq"].x, chain["eq"].u)
+    benchmark(dynamics_of(chain["robot"]).derivatives, chain["eq"].x, chain["eq"].u)
 
 
 @pytest.mark.benchmark(group="scaling: continuous basis over 11 knots")

@@ -9,8 +9,10 @@ pytest.importorskip("pytest_benchmark")
 
 from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import FIVE_BAR, blas_threads_limited, pinocchio_constraint_dynamics  # noqa: E402
-from parallel_lqr.integration import rk4_step  # noqa: E402
+from parallel_lqr.dynamics import dynamics_of  # noqa: E402
 from parallel_lqr.lqr import FixedPointLQR  # noqa: E402
+from parallel_lqr.plant import PinocchioPlant  # noqa: E402
+from parallel_lqr.preload import holding_equilibrium  # noqa: E402
 from parallel_lqr.simulation import simulate  # noqa: E402
 
 pytestmark = pytest.mark.benchmark(group="simulation (five-bar at upright, 1 kHz)")
@@ -25,7 +27,7 @@ def _one_blas_thread():
 @pytest.fixture(scope="module")
 def loop():
     robot = load_robot(FIVE_BAR)
-    eq = robot.equilibrium("upright")
+    eq = holding_equilibrium(robot, "upright")
     controller = FixedPointLQR(robot, eq)
     x0 = robot.project_state(eq.x + np.r_[0.01, -0.01, 0.01, 0.0, 0, 0, 0, 0])
     return robot, controller, x0
@@ -39,14 +41,12 @@ def test_one_second_of_closed_loop(benchmark, loop):
 
 def test_rk4_step(benchmark, loop):
     robot, controller, x0 = loop
-    u = controller(x0, 0.0)
-    benchmark(rk4_step, lambda _t, x: robot.dynamics.g(x, u), 0.0, x0, 1e-3)
+    benchmark(PinocchioPlant(robot).integrate, x0, controller(x0, 0.0), {}, 1e-3)
 
 
 def test_projection_after_a_step(benchmark, loop):
     robot, controller, x0 = loop
-    u = controller(x0, 0.0)
-    x1 = rk4_step(lambda _t, x: robot.dynamics.g(x, u), 0.0, x0, 1e-3)
+    x1 = PinocchioPlant(robot).integrate(x0, controller(x0, 0.0), {}, 1e-3)
     benchmark(robot.project_state, x1)
 
 
@@ -55,4 +55,4 @@ def test_pinocchio_constraint_dynamics_floor(benchmark, loop):
     accel = pinocchio_constraint_dynamics(robot)
     tau = robot.S @ controller(x0, 0.0)
     a = benchmark(accel, x0, tau)
-    assert np.allclose(a, robot.dynamics.g(x0, controller(x0, 0.0))[4:], atol=1e-8)
+    assert np.allclose(a, dynamics_of(robot).g(x0, controller(x0, 0.0))[4:], atol=1e-8)

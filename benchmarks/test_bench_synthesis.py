@@ -9,12 +9,14 @@ pytest.importorskip("pytest_benchmark")
 
 from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import FIVE_BAR, blas_threads_limited, swing_reference  # noqa: E402
+from parallel_lqr.dynamics import dynamics_of  # noqa: E402
 from parallel_lqr.lqr import (  # noqa: E402
     TrajectoryLQR,
     continuous_basis,
     riccati_backward,
     weights,
 )
+from parallel_lqr.preload import holding_equilibrium  # noqa: E402
 from parallel_lqr.trajectory import Trajectory  # noqa: E402
 
 pytestmark = pytest.mark.benchmark(group="gain synthesis (five-bar, 5 s at 1 kHz)")
@@ -29,7 +31,7 @@ def _one_blas_thread():
 @pytest.fixture(scope="module")
 def setup():
     robot = load_robot(FIVE_BAR)
-    eq = robot.equilibrium("home")
+    eq = holding_equilibrium(robot, "home")
     return {
         "robot": robot,
         "hold": Trajectory.constant(eq.x, eq.u, 5.0, 1e-3),
@@ -52,7 +54,7 @@ def test_derivatives_at_the_knots(benchmark, setup):
 
     def run():
         for x, u in zip(ref.states, ref.actions, strict=True):
-            robot.dynamics.derivatives(x, u)
+            dynamics_of(robot).derivatives(x, u)
 
     benchmark.pedantic(run, rounds=3, iterations=1)
 

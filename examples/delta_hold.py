@@ -21,16 +21,14 @@ import numpy as np
 from parallel_lqr import load_robot
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.plotting import plot_errors, save_figure
-from parallel_lqr.simulation import Disturbance, simulate
-
-ROOT = Path(__file__).resolve().parents[1]
-DELTA = ROOT / "robots" / "delta" / "delta.yaml"
+from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.simulation import Disturbance, SimulationOptions, simulate
 
 
 def main(quick: bool, out: Path) -> int:
-    robot = load_robot(DELTA)
+    robot = load_robot("delta")
     print(robot)  # 12 tree joints, 9 independent closure equations: d_X = 6
-    eq = robot.equilibrium("home")  # unique holding torques away from singularities
+    eq = holding_equilibrium(robot, "home")  # unique holding torques away from singularities
     print(f"holding torques u0 = {np.round(eq.u, 3)} N m")
     lqr = FixedPointLQR(robot, eq)  # default weights k_q = 300, k_v = 10, k_u = 2
     open_loop = np.round(np.sort_complex(lqr.result.open_loop_poles), 3) + 0.0  # no "-0."
@@ -44,15 +42,12 @@ def main(quick: bool, out: Path) -> int:
     ]
     duration = 1.5 if quick else 4.0  # [s]
     pushes = [p for p in pushes if p.start + p.duration < duration]
-    run = simulate(
-        robot,
-        lqr,
-        eq.x,
-        duration,
+    options = SimulationOptions(
         rate=1000.0,  # [Hz]
         disturbances=pushes,
         effort_limit=True,  # the motors' URDF limits, 20 N m
     )
+    run = simulate(robot, lqr, eq.x, duration, options)
 
     home = robot.frame_position("load", eq.x[: robot.nq])  # [m]
     offsets = np.array([robot.frame_position("load", x[: robot.nq]) - home for x in run.states])

@@ -25,20 +25,18 @@ from parallel_lqr import load_robot
 from parallel_lqr.cases import hold_report
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.plotting import plot_errors, save_figure
-from parallel_lqr.simulation import paper_disturbances, simulate
-
-ROOT = Path(__file__).resolve().parents[1]
-FIVE_BAR = ROOT / "robots" / "five_bar" / "five_bar.yaml"
+from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.simulation import SimulationOptions, paper_disturbances, simulate
 
 
 def main(quick: bool, out: Path) -> int:
-    robot = load_robot(FIVE_BAR)
+    robot = load_robot("five_bar")
     q = robot.pose("upright")  # assembled: Phi(q) = 0
     print(f"singularity measure at upright: {robot.singularity_measure(q):.2e}")  # ~0
 
     # At the singularity the holding torques form a one-parameter family; the YAML's
     # preload (100.45 N m along it) picks the member that makes the LQR stabilizable.
-    eq = robot.equilibrium("upright")
+    eq = holding_equilibrium(robot, "upright")
     print(f"holding torques u0 = {np.round(eq.u, 3)} N m (preload {eq.preload} N m)")
 
     controller = FixedPointLQR(robot, eq, k_q=300.0, k_v=10.0, k_u=2.0)  # Eqs. (36)-(37)
@@ -46,16 +44,13 @@ def main(quick: bool, out: Path) -> int:
 
     duration = 6.0 if quick else 30.0  # [s]
     pushes = paper_disturbances(duration, seed=0)  # 0.2 s every 3 s, U(-15, 0) N along x
-    result = simulate(
-        robot,
-        controller,
-        eq.x,
-        duration,
+    options = SimulationOptions(
         rate=1000.0,  # controller rate [Hz]
         disturbances=pushes,
         effort_limit=True,  # saturate at the URDF effort limits (150 N m)
         raise_on_divergence=False,
     )
+    result = simulate(robot, controller, eq.x, duration, options)
     report = hold_report(robot, result, eq.x, pushes)
     print(
         f"{len(pushes)} pushes, recovered={report['recovered']}, "

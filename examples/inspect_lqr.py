@@ -33,9 +33,7 @@ from parallel_lqr.lqr import (
     tangent_linearization,
     weights,
 )
-
-ROOT = Path(__file__).resolve().parents[1]
-FIVE_BAR = ROOT / "robots" / "five_bar" / "five_bar.yaml"
+from parallel_lqr.preload import holding_equilibrium
 
 
 def show(label: str, lqr: FixedPointLQR, robot) -> None:
@@ -62,16 +60,16 @@ def show(label: str, lqr: FixedPointLQR, robot) -> None:
 
 
 def main(quick: bool) -> int:
-    robot = load_robot(FIVE_BAR)
+    robot = load_robot("five_bar")
     q_weight, r_weight = weights(robot)  # diag(k_q I4, k_v I4) on (q1, q2, q5, q4), k_u I2
     print(f"Q = diag({np.diag(q_weight).tolist()}), R = diag({np.diag(r_weight).tolist()})")
 
-    home = robot.equilibrium("home")
+    home = holding_equilibrium(robot, "home")
     show("home (regular pose, unique holding torques)", FixedPointLQR(robot, home), robot)
     if not quick:
         show("home, discrete-time design at 1 kHz", FixedPointLQR(robot, home, rate=1000.0), robot)
 
-    upright = robot.equilibrium("upright")  # the YAML's preload
+    upright = holding_equilibrium(robot, "upright")  # the YAML's preload
     print(f"\nupright: singularity measure {robot.singularity_measure(upright.x[: robot.nq]):.1e}")
     print(
         f"holding torques u = u_min + family * s: u_min = {upright.u_min} N m, "
@@ -79,7 +77,7 @@ def main(quick: bool) -> int:
     )
     show("upright with the preload", FixedPointLQR(robot, upright), robot)
 
-    minimum = robot.equilibrium("upright", preload=0.0)  # the minimum-norm holding torques
+    minimum = holding_equilibrium(robot, "upright", preload=0.0)  # the minimum-norm holding torques
     a, b, _ = tangent_linearization(robot, minimum.x, minimum.u)
     report = stabilizability(a, b)
     print(f"\n--- upright with the minimum-norm action u = {minimum.u} N m")

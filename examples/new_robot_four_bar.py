@@ -185,7 +185,7 @@ def main(quick: bool, out: Path) -> int:
     import scipy.optimize
 
     def potential(q: np.ndarray) -> float:
-        return robot.dynamics.energy(robot.state(q))  # [J]; at rest, all potential
+        return parallel_lqr.dynamics_of(robot).energy(robot.state(q))  # [J]; at rest, all potential
 
     top = scipy.optimize.minimize(
         lambda q: -potential(q),  # the highest point of the potential energy...
@@ -199,7 +199,7 @@ def main(quick: bool, out: Path) -> int:
     assert np.allclose(robot.project_configuration(top.x), q, atol=1e-5)
 
     # -8<- [start:equilibrium]
-    eq = robot.equilibrium("upright")
+    eq = parallel_lqr.holding_equilibrium(robot, "upright")
     print(eq.unique, eq.u, eq.residual)  # True, ~0 N m (top of the potential), ~1e-13
     # -8<- [end:equilibrium]
     assert eq.unique and abs(eq.u[0]) < 1e-4
@@ -216,19 +216,16 @@ def main(quick: bool, out: Path) -> int:
     assert res.open_loop_poles.real.max() > 0 and res.poles.real.max() < 0
 
     # -8<- [start:simulate]
-    from parallel_lqr.simulation import Disturbance, simulate
+    from parallel_lqr.simulation import Disturbance, SimulationOptions, simulate
 
     duration = 2.0 if quick else 5.0  # [s]
     push = Disturbance(start=0.5, duration=0.2, force=(10.0, 0.0, 0.0))  # 10 N along +x at the load
-    run = simulate(
-        robot,
-        lqr,
-        eq.x,
-        duration,
+    options = SimulationOptions(
         rate=1000.0,  # [Hz]
         disturbances=[push],
         effort_limit=True,  # the crank's URDF effort limit, 10 N m
     )
+    run = simulate(robot, lqr, eq.x, duration, options)
     error = np.abs(run.states[:, : robot.nq] - eq.x[: robot.nq]).max(axis=1)  # [rad]
     print(f"max error {error.max():.3f} rad, final error {error[-1]:.1e} rad")
     print(f"max torque {np.abs(run.actions).max():.2f} N m")

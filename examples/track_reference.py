@@ -23,11 +23,9 @@ from parallel_lqr import load_robot
 from parallel_lqr.lqr import TrajectoryLQR
 from parallel_lqr.planning import TorqueProfile, integrate
 from parallel_lqr.plotting import plot_tracking, save_figure
-from parallel_lqr.simulation import simulate
+from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.simulation import SimulationOptions, simulate
 from parallel_lqr.trajectory import Trajectory
-
-ROOT = Path(__file__).resolve().parents[1]
-FIVE_BAR = ROOT / "robots" / "five_bar" / "five_bar.yaml"
 
 
 def tracking_error(run, reference: Trajectory, nq: int) -> np.ndarray:
@@ -37,8 +35,8 @@ def tracking_error(run, reference: Trajectory, nq: int) -> np.ndarray:
 
 
 def main(quick: bool, out: Path) -> int:
-    robot = load_robot(FIVE_BAR)
-    rest = robot.equilibrium("home")  # x = (q_home, 0), u = holding torques [N m]
+    robot = load_robot("five_bar")
+    rest = holding_equilibrium(robot, "home")  # x = (q_home, 0), u = holding torques [N m]
 
     # A feasible reference: holding torques plus a 2 N m sine pulse on both motors,
     # piecewise linear through 5 knots, integrated with RK4 at 1 ms (+ projection).
@@ -63,9 +61,13 @@ def main(quick: bool, out: Path) -> int:
     start[0] += 0.05  # q1 off by 0.05 rad; the projection restores Phi(q) = 0
     start = robot.project_state(start)
 
-    tracked = simulate(robot, lqr, start, duration, rate=1000.0)
+    tracked = simulate(robot, lqr, start, duration, SimulationOptions(rate=1000.0))
     replay = simulate(
-        robot, lambda x, t: reference.at(t)[1], start, duration, raise_on_divergence=False
+        robot,
+        lambda x, t: reference.at(t)[1],
+        start,
+        duration,
+        SimulationOptions(raise_on_divergence=False),
     )
     err_lqr = tracking_error(tracked, reference, robot.nq)
     err_open = tracking_error(replay, reference, robot.nq)

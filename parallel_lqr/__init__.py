@@ -3,7 +3,34 @@
 The tangent-space LQR of Bordalba, Porta and Ros stabilizes fixed points and
 trajectories of robots with closed kinematic chains, forward singularities
 included.  Robots are described as a URDF tree plus a YAML file of loop
-closures (:func:`load_robot`).
+closures (:func:`load_robot`, which also takes a shipped robot's name)::
+
+    import parallel_lqr as pl
+
+    robot = pl.load_robot("five_bar")
+    eq = pl.holding_equilibrium(robot, "upright")  # state at rest + holding action
+    run = pl.simulate(robot, pl.FixedPointLQR(robot, eq), eq.x, 3.0)
+
+Layers
+------
+Imports flow one way, from the top of this table down.  A module imports only
+from lower layers and from its own layer; groups side by side on one line
+(``|``) do not import each other.  ``tests/test_architecture.py`` parses every
+module's imports (function-local ones included) against this table, so it is
+the reference; modules named here that do not exist yet are placed already.
+
+1. base: errors, version
+2. numerics: linalg, integration, records
+3. description: description, joints, sdf, registry, trajectory
+4. robot: robot, tangent, singularities
+5. dynamics: dynamics
+6. controllers: lqr, ct, estimation | simulation: plant, simulation, mujoco
+7. policies: preload
+8. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export
+9. interface: cli, __main__
+
+The package itself (this file) re-exports the main entry points and is not a
+layer: no module imports from ``parallel_lqr`` directly.
 """
 
 import os
@@ -14,7 +41,14 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+from parallel_lqr.ct import ComputedTorque  # noqa: E402
 from parallel_lqr.description import LoopClosureSpec, RobotDescription, load_description  # noqa: E402
+from parallel_lqr.dynamics import (  # noqa: E402
+    ConstrainedDynamics,
+    Equilibrium,
+    Linearization,
+    dynamics_of,
+)
 from parallel_lqr.errors import (  # noqa: E402
     AssemblyError,
     ControllerError,
@@ -28,25 +62,63 @@ from parallel_lqr.errors import (  # noqa: E402
     TrajectoryError,
     ViewerError,
 )
+from parallel_lqr.lqr import (  # noqa: E402
+    FixedPointLQR,
+    LQRResult,
+    TrajectoryLQR,
+    TrajectoryLQRResult,
+    weights,
+)
+from parallel_lqr.plant import PinocchioPlant, Plant  # noqa: E402
+from parallel_lqr.preload import holding_equilibrium  # noqa: E402
+from parallel_lqr.registry import robot_path, shipped_robots  # noqa: E402
 from parallel_lqr.robot import ParallelRobot, load_robot  # noqa: E402
-
-__version__ = "0.1.0"
+from parallel_lqr.simulation import (  # noqa: E402
+    Disturbance,
+    SimulationOptions,
+    SimulationResult,
+    simulate,
+)
+from parallel_lqr.tangent import tangent_basis  # noqa: E402
+from parallel_lqr.trajectory import Trajectory  # noqa: E402
+from parallel_lqr.version import __version__ as __version__  # noqa: E402
 
 __all__ = [
     "AssemblyError",
+    "ComputedTorque",
+    "ConstrainedDynamics",
     "ControllerError",
+    "Disturbance",
     "DynamicsError",
+    "Equilibrium",
     "ExportError",
+    "FixedPointLQR",
+    "LQRResult",
+    "Linearization",
     "LoopClosureSpec",
     "NotStabilizableError",
     "ParallelLQRError",
     "ParallelRobot",
+    "PinocchioPlant",
+    "Plant",
     "RobotDescription",
     "RobotDescriptionError",
     "SimulationDiverged",
+    "SimulationOptions",
+    "SimulationResult",
     "SingularityError",
+    "Trajectory",
     "TrajectoryError",
+    "TrajectoryLQR",
+    "TrajectoryLQRResult",
     "ViewerError",
+    "dynamics_of",
+    "holding_equilibrium",
     "load_description",
     "load_robot",
+    "robot_path",
+    "shipped_robots",
+    "simulate",
+    "tangent_basis",
+    "weights",
 ]

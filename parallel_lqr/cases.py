@@ -17,8 +17,16 @@ import numpy as np
 
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.plant import PinocchioPlant
+from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import ParallelRobot, load_robot
-from parallel_lqr.simulation import Disturbance, SimulationResult, paper_disturbances, simulate
+from parallel_lqr.simulation import (
+    Disturbance,
+    SimulationOptions,
+    SimulationResult,
+    paper_disturbances,
+    simulate,
+)
 
 RECOVERY_TOL = 1e-2
 """Joint error [rad] that must be regained before each next push (and 1e-3 at the end)."""
@@ -83,7 +91,7 @@ def hold_pose(
     pose = options.pose or (
         "upright" if "upright" in robot.pose_names else robot.default_pose_name()
     )
-    eq = robot.equilibrium(pose)
+    eq = holding_equilibrium(robot, pose)
     if options.controller == "lqr":
         ctrl: Any = FixedPointLQR(robot, eq)
     elif options.controller == "ct":
@@ -98,12 +106,10 @@ def hold_pose(
         max_force=options.max_force,
     )
     scaled = options.mass_scale != 1.0 or options.length_scale != 1.0
-    plant = robot.scaled(options.mass_scale, options.length_scale) if scaled else None
-    res = simulate(
-        robot,
-        ctrl,
-        eq.x,
-        options.duration,
+    plant = (
+        PinocchioPlant(robot.scaled(options.mass_scale, options.length_scale)) if scaled else None
+    )
+    sim = SimulationOptions(
         rate=options.rate,
         disturbances=pushes,
         effort_limit=(
@@ -113,16 +119,16 @@ def hold_pose(
         ),
         noise=options.noise,
         delay=options.delay,
-        plant=plant,
         seed=options.seed,
         progress=progress,
         raise_on_divergence=False,
     )
+    res = simulate(robot, ctrl, eq.x, options.duration, sim, plant=plant)
     rest = eq.x
     if plant is not None:
         # with a model error the robot settles at an offset: recovery is judged
         # against that rest state, found by the same closed loop without pushes
-        settle = simulate(robot, ctrl, eq.x, 5.0, rate=options.rate, plant=plant)
+        settle = simulate(robot, ctrl, eq.x, 5.0, SimulationOptions(rate=options.rate), plant=plant)
         rest = settle.states[-1]
     report = hold_report(robot, res, rest, pushes)
     report["offset"] = float(np.abs(rest[: robot.nq] - eq.x[: robot.nq]).max())
@@ -276,17 +282,14 @@ def track_reference(
         ctrl = ComputedTorque(robot, reference)
     else:
         raise ValueError(f"controller must be 'lqr' or 'ct', got {controller!r}")
-    res = simulate(
-        robot,
-        ctrl,
-        reference.states[0],
-        reference.duration,
+    sim = SimulationOptions(
         rate=options.rate,
         disturbances=pushes,
         effort_limit=options.effort_limit,
         progress=progress,
         raise_on_divergence=False,
     )
+    res = simulate(robot, ctrl, reference.states[0], reference.duration, sim)
     ref_q = np.array([reference.at(t)[0][: robot.nq] for t in res.times])
     err = np.abs(res.states[:, : robot.nq] - ref_q).max(axis=1)
     report = {

@@ -34,14 +34,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+_ROBOT_HELP = "a shipped robot's name (see 'parallel-lqr robots') or a description YAML file"
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="parallel-lqr",
         description="Singularity-robust LQR control of parallel robots.",
     )
     sub = parser.add_subparsers(title="commands")
+    p = sub.add_parser("robots", help="list the shipped robots (usable by name in every command)")
+    p.add_argument("--json", action="store_true", help="print one JSON list")
+    p.set_defaults(func=_cmd_robots)
+
     p = sub.add_parser("check", help="load a robot description and report its kinematics")
-    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("robot", help=_ROBOT_HELP)
     p.add_argument("--pose", help="named pose (default: the first in the file)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_check)
@@ -52,7 +59,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Hold a pose with the tangent-space LQR (or computed torque) while "
         "horizontal pushes act at the end effector; defaults reproduce the paper's case A.",
     )
-    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("robot", help=_ROBOT_HELP)
     p.add_argument("--pose", help="pose to hold (default: upright, else the first pose)")
     p.add_argument("--duration", type=float, default=30.0, help="run length [s] (30)")
     p.add_argument("--seed", type=int, default=0, help="seed of the push magnitudes (0)")
@@ -76,7 +83,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Track a reference with the trajectory LQR and/or computed torque under "
         "pushes at the end effector; defaults reproduce the paper's case B on the five-bar.",
     )
-    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("robot", help=_ROBOT_HELP)
     p.add_argument("--trajectory", help="reference (.npz or .csv); default: the robot's throw.npz")
     p.add_argument("--controller", choices=["lqr", "ct", "both"], default="both")
     p.add_argument("--seed", type=int, default=0, help="seed of the push magnitudes (0)")
@@ -93,7 +100,7 @@ def _parser() -> argparse.ArgumentParser:
         "plan",
         help="plan a dynamically feasible reference (single shooting on the forward dynamics)",
     )
-    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("robot", help=_ROBOT_HELP)
     p.add_argument("--task", choices=sorted(_TASKS), default="throw", help="task to plan (throw)")
     p.add_argument("--seed", type=int, default=0, help="seed of the initial perturbation")
     p.add_argument("--out", required=True, help="trajectory file to write (.npz or .csv)")
@@ -138,7 +145,7 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser("view", help="show a robot, a run or a trajectory in the browser")
-    p.add_argument("robot", help="robot description YAML file")
+    p.add_argument("robot", help=_ROBOT_HELP)
     group = p.add_mutually_exclusive_group()
     group.add_argument("--pose", help="named pose to show")
     group.add_argument("--run", help="simulation record (.npz) to play")
@@ -152,7 +159,7 @@ def _parser() -> argparse.ArgumentParser:
         help="performance figures: control law, derivatives, synthesis, simulation, scaling",
     )
     p.add_argument(
-        "--robot", action="append", help="robot description YAML (repeatable; default five-bar)"
+        "--robot", action="append", help="robot name or YAML (repeatable; default five_bar)"
     )
     p.add_argument("--quick", action="store_true", help="fewer repeats, smaller problems")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -165,6 +172,23 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_demo)
     return parser
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    from parallel_lqr.report import robots_report
+
+    rows = robots_report()
+    if args.json:
+        print(json.dumps(rows))
+        return 0
+    table = [("name", "mobility", "actuators", "poses", "file")]
+    for r in rows:
+        poses = ", ".join(r["poses"]) or "-"
+        table.append((r["name"], str(r["mobility"]), str(r["actuators"]), poses, r["file"]))
+    widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
+    for row in table:
+        print("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip())
+    return 0
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
@@ -224,6 +248,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
 
     from parallel_lqr.cases import HoldOptions, hold_campaign, hold_pose
     from parallel_lqr.plotting import plot_errors, save_figure
+    from parallel_lqr.preload import holding_equilibrium
     from parallel_lqr.robot import load_robot
 
     robot = load_robot(args.robot)
@@ -249,7 +274,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             reports[name] = hold_campaign(args.robot, options, args.trials, progress=not args.json)
             continue
         res, report = hold_pose(robot, options, progress=not args.json)
-        x_ref = robot.equilibrium(report["pose"]).x
+        x_ref = holding_equilibrium(robot, report["pose"]).x
         title = f"{robot.name}: {name.upper()} holding '{report['pose']}'"
         files = save_figure(plot_errors(res, x_ref, title=title), out / f"hold_{name}")
         files.append(res.save(out / f"hold_{name}.npz"))

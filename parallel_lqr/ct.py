@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import ControllerError
 
 if TYPE_CHECKING:
@@ -53,6 +54,7 @@ class ComputedTorque:
             raise ControllerError(f"omega and zeta must be positive, got {omega}, {zeta}")
         self.robot = robot
         self.reference = reference
+        self._dyn = dynamics_of(robot)
         self.kp = omega**2
         self.kd = 2 * zeta * omega
         self.last_condition = 1.0
@@ -80,6 +82,6 @@ class ComputedTorque:
             + self.kp * (x_ref[self._iq] - x[self._iq])
             + self.kd * (x_ref[self._iv] - x[self._iv])
         )
-        inv = self.robot.dynamics.inverse_dynamics(x, a_d)
+        inv = self._dyn.inverse_dynamics(x, a_d)
         self.last_condition = inv.condition
         return inv.u

@@ -14,27 +14,11 @@ from pathlib import Path
 from typing import Any
 
 from parallel_lqr.cases import HoldOptions, TrackOptions, hold_pose, track_run
-from parallel_lqr.errors import RobotDescriptionError
 from parallel_lqr.plotting import plot_errors, save_figure
+from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import load_robot
 from parallel_lqr.trajectory import Trajectory
 from parallel_lqr.viewer import write_animation
-
-
-def five_bar_path() -> Path:
-    """The five-bar description: ./robots/five_bar, else the one beside the package."""
-    candidates = [
-        Path.cwd() / "robots" / "five_bar" / "five_bar.yaml",
-        Path(__file__).resolve().parents[1] / "robots" / "five_bar" / "five_bar.yaml",
-    ]
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise RobotDescriptionError(
-        candidates[-1],
-        None,
-        "the five-bar description was not found; run the demo from the repository root",
-    )
 
 
 def run_demo(out: Path, *, progress: bool = True) -> dict[str, Any]:
@@ -42,7 +26,7 @@ def run_demo(out: Path, *, progress: bool = True) -> dict[str, Any]:
     from tqdm import tqdm
 
     out.mkdir(parents=True, exist_ok=True)
-    robot = load_robot(five_bar_path())
+    robot = load_robot("five_bar")  # the shipped robot, from the source tree or the wheel
     throw = robot.description.path.parent / "throw.npz"
     steps = ["case A: LQR", "case A: computed torque", "case B: LQR and computed torque"]
     summary: dict[str, Any] = {"robot": robot.name, "output": str(out.resolve())}
@@ -51,7 +35,7 @@ def run_demo(out: Path, *, progress: bool = True) -> dict[str, Any]:
     for name, label in (("lqr", steps[0]), ("ct", steps[1])):
         bar.set_postfix_str(label)
         res, report = hold_pose(robot, HoldOptions(controller=name))
-        x_ref = robot.equilibrium(report["pose"]).x
+        x_ref = holding_equilibrium(robot, report["pose"]).x
         title = f"Case A: {name.upper()} holding the load at '{report['pose']}' (grey: pushes)"
         files = save_figure(plot_errors(res, x_ref, title=title), out / f"case_a_{name}")
         files.append(res.save(out / f"case_a_{name}.npz"))

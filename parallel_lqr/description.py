@@ -26,6 +26,7 @@ import yaml
 
 from parallel_lqr.errors import RobotDescriptionError
 from parallel_lqr.joints import JOINT_TYPES
+from parallel_lqr.registry import robot_path
 
 ClosureType = Literal["point", "frame"]
 
@@ -153,7 +154,8 @@ def load_description(path: str | Path) -> RobotDescription:
     Parameters
     ----------
     path:
-        The YAML file (native or Gepetto dialect).
+        The YAML file (native or Gepetto dialect), or the name of a shipped
+        robot (:func:`parallel_lqr.registry.shipped_robots`).
 
     Returns
     -------
@@ -164,9 +166,9 @@ def load_description(path: str | Path) -> RobotDescription:
     ------
     RobotDescriptionError
         When the file is missing, is not valid YAML, or a key is missing,
-        unknown or of the wrong type.
+        unknown or of the wrong type, or when no shipped robot has that name.
     """
-    path = Path(path)
+    path = robot_path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -42,7 +42,8 @@ import pinocchio as pin
 from scipy.linalg.lapack import dsysv as _sysv
 
 from parallel_lqr.errors import DynamicsError
-from parallel_lqr.robot import LOCAL, LWA, RANK_TOL
+from parallel_lqr.linalg import numerical_rank
+from parallel_lqr.robot import LOCAL, LWA
 
 if TYPE_CHECKING:
     from parallel_lqr.robot import ParallelRobot
@@ -159,6 +160,26 @@ class Equilibrium:
     @property
     def family_dim(self) -> int:
         return int(self.family.shape[1])
+
+
+_CACHE_ATTRIBUTE = "_constrained_dynamics"
+
+
+def dynamics_of(robot: ParallelRobot) -> ConstrainedDynamics:
+    """The constrained dynamics of ``robot`` (exact vector field), made once per robot.
+
+    Controllers, simulators and planners all evaluate g through this one
+    object, so its Pinocchio data and work arrays are allocated once.  The
+    object is kept in the robot's instance dictionary (as
+    ``functools.cached_property`` would), so it lives and dies with the robot
+    while :mod:`parallel_lqr.robot` knows nothing of it.  Build a
+    :class:`ConstrainedDynamics` directly for other settings (Baumgarte gains).
+    """
+    dyn = vars(robot).get(_CACHE_ATTRIBUTE)
+    if dyn is None:
+        dyn = ConstrainedDynamics(robot)
+        setattr(robot, _CACHE_ATTRIBUTE, dyn)
+    return dyn
 
 
 class ConstrainedDynamics:
@@ -535,8 +556,8 @@ class ConstrainedDynamics:
             An assembled configuration.
         preload:
             Coordinates along the family directions [N m]; ``None`` takes the
-            minimum-norm action (see :func:`parallel_lqr.lqr.holding_equilibrium`
-            for the robust default at singular poses).
+            minimum-norm action (see :func:`parallel_lqr.preload.holding_equilibrium`
+            for the pose's preload and the robust default at singular poses).
         """
         robot = self.robot
         q = robot._check_q(q)
@@ -545,9 +566,7 @@ class ConstrainedDynamics:
         forces = np.hstack([robot.S, j.T])
         sol, *_ = np.linalg.lstsq(forces, h, rcond=None)
         _, sv, vt = np.linalg.svd(forces)
-        tol = RANK_TOL * max(1.0, sv[0] if sv.size else 1.0)
-        rank = int(np.sum(sv > tol))
-        null = vt[rank:].T  # (nu + r) x k
+        null = vt[numerical_rank(sv) :].T  # (nu + r) x k
         dirs = null[: robot.nu]
         if dirs.size:
             uu, su, _ = np.linalg.svd(dirs, full_matrices=False)

@@ -21,8 +21,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg
 
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import ControllerError, NotStabilizableError
-from parallel_lqr.robot import RANK_TOL
+from parallel_lqr.linalg import numerical_rank
 from parallel_lqr.tangent import tangent_basis
 
 if TYPE_CHECKING:
@@ -185,7 +186,7 @@ def tangent_linearization(
     robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray, basis: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A~, B~, U) at a fixed point: U^T g_x U and U^T g_u (Eq. 20)."""
-    lin = robot.dynamics.derivatives(x0, u0)
+    lin = dynamics_of(robot).derivatives(x0, u0)
     u_basis = tangent_basis(robot.state_constraint_jacobian(x0)) if basis is None else basis
     return (*lin.in_basis(u_basis), u_basis)
 
@@ -201,14 +202,15 @@ def _raise_not_stabilizable(report: Stabilizability, where: str, hint: str = "")
 
 
 def _preload_hint(robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray) -> str:
-    eq = robot.dynamics.equilibrium(x0[: robot.nq])
+    eq = dynamics_of(robot).equilibrium(x0[: robot.nq])
     if eq.unique:
         return ""
     s = eq.family.T @ (u0 - eq.u_min)
     return (
         f". The holding action here is not unique (a {eq.family_dim}-parameter family); this "
         f"one has preload {np.round(s, 3).tolist()} N m. An antagonistic preload makes the mode "
-        "controllable: use robot.equilibrium(...) with its default or a non-zero preload"
+        "controllable: use parallel_lqr.holding_equilibrium(robot, pose) (its default or the "
+        "pose's preload) or give a non-zero preload"
     )
 
 
@@ -222,30 +224,30 @@ def lqr_full_state(
     actuators cannot move, and :class:`NotStabilizableError` says so.
     """
     q, r = check_weights(q, r, robot.ndx, robot.nu)
-    lin = robot.dynamics.derivatives(x0, u0)
+    lin = dynamics_of(robot).derivatives(x0, u0)
     report = stabilizability(lin.g_x, lin.g_u)
     if not report.stabilizable:
         _raise_not_stabilizable(report, "full-state LQR")
-    s = _care(lin.g_x, lin.g_u, q, r, "full-state LQR")
+    s = _riccati(lin.g_x, lin.g_u, q, r, "full-state LQR", discrete=False)
     return np.linalg.solve(r, lin.g_u.T @ s)
 
 
-def _care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, where: str) -> np.ndarray:
-    try:
-        s = scipy.linalg.solve_continuous_are(a, b, q, r)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        raise NotStabilizableError(
-            f"{where}: the Riccati equation has no stabilizing solution ({exc})"
-        ) from None
-    return 0.5 * (s + s.T)
+def _riccati(
+    a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, where: str, *, discrete: bool
+) -> np.ndarray:
+    """The stabilizing solution of the continuous (or discrete) algebraic Riccati equation.
 
-
-def _dare(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, where: str) -> np.ndarray:
+    scipy's failures (no stabilizing solution, Hamiltonian eigenvalues on the
+    imaginary axis) become :class:`NotStabilizableError` naming ``where``; the
+    result is symmetrised.
+    """
+    solve = scipy.linalg.solve_discrete_are if discrete else scipy.linalg.solve_continuous_are
     try:
-        s = scipy.linalg.solve_discrete_are(a, b, q, r)
+        s = solve(a, b, q, r)
     except (np.linalg.LinAlgError, ValueError) as exc:
+        kind = "discrete " if discrete else ""
         raise NotStabilizableError(
-            f"{where}: the discrete Riccati equation has no stabilizing solution ({exc})"
+            f"{where}: the {kind}Riccati equation has no stabilizing solution ({exc})"
         ) from None
     return 0.5 * (s + s.T)
 
@@ -304,7 +306,7 @@ class FixedPointLQR:
         x0 = np.asarray(x0, dtype=float)
         u0 = np.asarray(u0, dtype=float)
         robot.split(x0)
-        robot.dynamics._check_u(u0)
+        dynamics_of(robot)._check_u(u0)
         q_default, r_default = weights(robot, k_q, k_v, k_u)
         Q, R = check_weights(
             q_default if Q is None else Q, r_default if R is None else R, robot.ndx, robot.nu
@@ -318,7 +320,7 @@ class FixedPointLQR:
                 report, f"fixed-point LQR of {robot.name}", _preload_hint(robot, x0, u0)
             )
         if rate is None:
-            s = _care(a, b, q_t, R, f"fixed-point LQR of {robot.name}")
+            s = _riccati(a, b, q_t, R, f"fixed-point LQR of {robot.name}", discrete=False)
             k = np.linalg.solve(R, b.T @ s)
             poles = np.linalg.eigvals(a - b @ k)
             dt = None
@@ -327,7 +329,7 @@ class FixedPointLQR:
                 raise ControllerError(f"rate must be positive, got {rate}")
             dt = 1.0 / rate
             ad, bd = zero_order_hold(a, b, dt)
-            s = _dare(ad, bd, q_t * dt, R * dt, f"discrete LQR of {robot.name}")
+            s = _riccati(ad, bd, q_t * dt, R * dt, f"discrete LQR of {robot.name}", discrete=True)
             k = np.linalg.solve(R * dt + bd.T @ s @ bd, bd.T @ s @ ad)
             poles = np.linalg.eigvals(ad - bd @ k)
         self.result = LQRResult(
@@ -420,7 +422,7 @@ def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.nd
     for k in range(n_knots):
         left, sv, vt = np.linalg.svd(f_all[k])
         # a robot without loops has no constraint rows: F_x is empty and U = I
-        rank = int(np.sum(sv > RANK_TOL * max(1.0, sv[0]))) if sv.size else 0
+        rank = numerical_rank(sv)
         if nx - rank != d:
             raise ControllerError(
                 f"F_x loses rank at t = {times[k]:.4g} s (tangent space of dimension "
@@ -487,7 +489,7 @@ class TrajectoryLQR:
             x_k, u_k = reference.states[k], reference.actions[k]
             if (
                 np.linalg.norm(x_k[robot.nq :]) < 1e-9
-                and np.linalg.norm(robot.dynamics.g(x_k, u_k)) < 1e-7
+                and np.linalg.norm(dynamics_of(robot).g(x_k, u_k)) < 1e-7
             ):
                 a, b, _ = tangent_linearization(robot, x_k, u_k)
                 report = stabilizability(a, b)
@@ -501,7 +503,7 @@ class TrajectoryLQR:
         a_all = np.empty((n_knots, d, d))
         b_all = np.empty((n_knots, d, robot.nu))
         for k in range(n_knots):
-            lin = robot.dynamics.derivatives(reference.states[k], reference.actions[k])
+            lin = dynamics_of(robot).derivatives(reference.states[k], reference.actions[k])
             # error dynamics of x (-) x0(t): g_x plus the transport term of ball joints
             a_k = lin.g_x + robot.state_transport(reference.states[k])
             a_all[k] = ud_all[k].T @ u_all[k] + u_all[k].T @ a_k @ u_all[k]
@@ -544,7 +546,7 @@ class TrajectoryLQR:
         x_f, u_f = reference.states[-1], reference.actions[-1]
         robot = self.robot
         at_rest = np.linalg.norm(x_f[robot.nq :]) < 1e-9
-        if at_rest and np.linalg.norm(robot.dynamics.g(x_f, u_f)) < 1e-7:
+        if at_rest and np.linalg.norm(dynamics_of(robot).g(x_f, u_f)) < 1e-7:
             try:
                 fixed = FixedPointLQR(robot, x_f, u_f, q_full, r)
             except NotStabilizableError:

@@ -1,4 +1,8 @@
-"""Choosing the holding action at a singular equilibrium (the preload).
+"""Choosing the holding action at an equilibrium, singular ones included (the preload).
+
+:func:`holding_equilibrium` is the entry point: the equilibrium a controller
+should hold at a pose, with the pose's preload from the description, the
+caller's, or the robust default below.
 
 At a forward singularity the actions that hold the robot still form a family
 u = u_min + N s (:meth:`ConstrainedDynamics.equilibrium`).  The minimum-norm
@@ -15,18 +19,70 @@ by simulating pushes:
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from parallel_lqr.errors import DynamicsError, NotStabilizableError
+from parallel_lqr.dynamics import Equilibrium, dynamics_of
+from parallel_lqr.errors import NotStabilizableError
 from parallel_lqr.lqr import FixedPointLQR
-from parallel_lqr.simulation import Disturbance, simulate
+from parallel_lqr.simulation import Disturbance, SimulationOptions, simulate
 
 if TYPE_CHECKING:
-    from parallel_lqr.dynamics import Equilibrium
     from parallel_lqr.robot import ParallelRobot
+
+_DEFAULTS: weakref.WeakKeyDictionary[ParallelRobot, dict[Any, Equilibrium]] = (
+    weakref.WeakKeyDictionary()
+)
+"""Default choices already made, per robot (weakly: they go with the robot) and pose."""
+
+
+def holding_equilibrium(
+    robot: ParallelRobot,
+    pose: str | np.ndarray | None = None,
+    preload: float | np.ndarray | None = None,
+) -> Equilibrium:
+    """The holding equilibrium at a pose, with the action a controller should hold.
+
+    Where the holding action is unique this is it.  At a forward singularity
+    the actions form a family (:meth:`ConstrainedDynamics.equilibrium`) and
+    the member is, in this order: ``preload`` if given (0 gives the
+    minimum-norm action), the pose's ``preload`` in the description, or the
+    robust default of :func:`choose_holding_action` (computed once per robot
+    and pose by simulated pushes, then remembered here).
+
+    Parameters
+    ----------
+    robot:
+        The robot.
+    pose:
+        A pose name, a configuration (projected onto the loop closures), or
+        ``None`` for the description's first pose.
+    preload:
+        Coordinates along the family directions [N m].
+
+    Returns
+    -------
+    Equilibrium
+    """
+    name: str | None = None
+    if pose is None or isinstance(pose, str):
+        name = pose or robot.default_pose_name()
+        q = robot.pose(name)
+        if preload is None and name is not None:
+            preload = robot.description.poses[name].preload
+    else:
+        q = robot.project_configuration(pose)
+    eq = dynamics_of(robot).equilibrium(q, preload=preload)
+    if preload is None and not eq.unique:
+        chosen = _DEFAULTS.setdefault(robot, {})
+        key = name if name is not None else tuple(np.round(q, 12))
+        if key not in chosen:
+            chosen[key] = choose_holding_action(robot, q).equilibrium
+        eq = chosen[key]
+    return eq
 
 
 @dataclass(frozen=True)
@@ -52,12 +108,7 @@ def headroom_preload(robot: ParallelRobot, eq: Equilibrium, fraction: float = 0.
     """Largest |s| (along the first family direction) with |u_min + n s| <= fraction * effort."""
     if eq.unique:
         return 0.0
-    limit = robot.model.effortLimit[robot.actuated_v]
-    if not np.all(np.isfinite(limit)) or np.any(limit <= 0):
-        raise DynamicsError(
-            f"{robot.description.urdf}: the actuated joints need positive effort limits "
-            "to size the preload, or give the preload in the pose"
-        )
+    limit = robot.effort_limits()
     n = eq.family[:, 0]
     bound = fraction * limit
     s_max = np.inf
@@ -90,15 +141,10 @@ def recoverable_push(
 
     def recovered(force: float) -> bool:
         push = Disturbance(0.1, width, tuple(force * np.asarray(direction)))
-        res = simulate(
-            robot,
-            ctrl,
-            eq.x,
-            0.1 + width + settle,
-            disturbances=[push],
-            effort_limit=effort_limit,
-            raise_on_divergence=False,
+        options = SimulationOptions(
+            disturbances=[push], effort_limit=effort_limit, raise_on_divergence=False
         )
+        res = simulate(robot, ctrl, eq.x, 0.1 + width + settle, options)
         if res.diverged_at is not None:
             return False
         return float(np.abs(res.states[-1, : robot.nq] - eq.x[: robot.nq]).max()) < 1e-2
@@ -116,14 +162,14 @@ def choose_holding_action(
     robot: ParallelRobot, q: np.ndarray, *, fraction: float = 0.5, **push: float
 ) -> PreloadChoice:
     """The robust default holding action at q (see the module docstring)."""
-    eq = robot.dynamics.equilibrium(q)
+    eq = dynamics_of(robot).equilibrium(q)
     if eq.unique:
         return PreloadChoice(eq, {}, float("nan"))
     magnitude = headroom_preload(robot, eq, fraction)
     candidates = {}
     for s in (magnitude, -magnitude):
-        member = robot.dynamics.equilibrium(q, preload=s)
+        member = dynamics_of(robot).equilibrium(q, preload=s)
         candidates[s] = recoverable_push(robot, member, **push)  # type: ignore[arg-type]
     best = max(candidates, key=lambda s: candidates[s])
-    chosen = robot.dynamics.equilibrium(q, preload=best)
+    chosen = dynamics_of(robot).equilibrium(q, preload=best)
     return PreloadChoice(replace(chosen), candidates, candidates[best])

@@ -7,6 +7,11 @@ from typing import Any
 
 import numpy as np
 
+from parallel_lqr.dynamics import dynamics_of
+from parallel_lqr.errors import NotStabilizableError
+from parallel_lqr.lqr import FixedPointLQR, stabilizability, tangent_linearization
+from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.registry import shipped_robots
 from parallel_lqr.robot import ParallelRobot, load_robot
 
 
@@ -37,7 +42,7 @@ def check_report(robot: ParallelRobot | str | Path, pose: str | None = None) -> 
         "residual": float(np.linalg.norm(robot.residual(q))),
         "singularity_measure": robot.singularity_measure(q),
     }
-    eq_min = robot.dynamics.equilibrium(q)
+    eq_min = dynamics_of(robot).equilibrium(q)
     report["equilibrium"] = {
         "u0": eq_min.u_min.tolist(),
         "acceleration_residual": eq_min.residual,
@@ -50,10 +55,7 @@ def check_report(robot: ParallelRobot | str | Path, pose: str | None = None) -> 
 
 def lqr_report(robot: ParallelRobot, pose: str | np.ndarray) -> dict[str, Any]:
     """Poles of the tangent-space linearisation at the held pose, open and closed loop."""
-    from parallel_lqr.errors import NotStabilizableError
-    from parallel_lqr.lqr import FixedPointLQR, stabilizability, tangent_linearization
-
-    eq = robot.equilibrium(pose)
+    eq = holding_equilibrium(robot, pose)
     a, b, _ = tangent_linearization(robot, eq.x, eq.u)
     out: dict[str, Any] = {
         "u0": eq.u.tolist(),
@@ -68,6 +70,24 @@ def lqr_report(robot: ParallelRobot, pose: str | np.ndarray) -> dict[str, Any]:
         out["closed_loop_poles"] = None
         out["error"] = str(exc)
     return out
+
+
+def robots_report() -> list[dict[str, Any]]:
+    """What ``parallel-lqr robots`` prints: each shipped robot's sizes, poses and file."""
+    rows = []
+    for name, path in shipped_robots().items():
+        robot = load_robot(path)
+        rows.append(
+            {
+                "name": name,
+                "mobility": robot.nv - robot.constraint_rank,
+                "actuators": robot.nu,
+                "closures": len(robot.closures),
+                "poses": list(robot.pose_names),
+                "file": str(path),
+            }
+        )
+    return rows
 
 
 def _pairs(values: np.ndarray) -> list[list[float]]:

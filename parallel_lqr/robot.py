@@ -9,7 +9,7 @@ point a minus that of point b; a frame closure gives 6, the same 3 plus
 log3(R_a^T R_b).  Planar mechanisms closed by 3D points have rows that are
 identically zero, and any mechanism may have redundant rows, so the package
 never assumes independence: at load time the rank of Phi_q is found with an
-SVD (relative tolerance :data:`RANK_TOL`) over random configurations and a
+SVD (:func:`parallel_lqr.linalg.numerical_rank`) over random configurations and a
 rank-revealing (pivoted) QR selects that many independent rows.  Every
 quantity below uses the selected rows only.
 
@@ -37,12 +37,10 @@ import re
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
-from scipy.linalg.lapack import dposv as _posv
 
 from parallel_lqr.description import (
     LoopClosureSpec,
@@ -51,12 +49,7 @@ from parallel_lqr.description import (
 )
 from parallel_lqr.errors import AssemblyError, DynamicsError, RobotDescriptionError
 from parallel_lqr.joints import random_configuration, replace_joints, universal_names
-
-if TYPE_CHECKING:
-    from parallel_lqr.dynamics import ConstrainedDynamics, Equilibrium
-
-RANK_TOL = 1e-8
-"""Relative tolerance on singular values for every numerical rank decision."""
+from parallel_lqr.linalg import min_norm_solve, numerical_rank
 
 ASSEMBLY_TOL = 1e-10
 """Residual norm below which a configuration counts as assembled [m, rad]."""
@@ -110,13 +103,14 @@ class KinematicsSolution:
 
 
 def load_robot(path: str | Path) -> ParallelRobot:
-    """Load a parallel robot from its YAML description.
+    """Load a parallel robot from its YAML description, or a shipped robot by name.
 
     Parameters
     ----------
     path:
-        The YAML file (native or Gepetto dialect); its URDF is found relative
-        to it.
+        The YAML file (native or Gepetto dialect; its URDF is found relative
+        to it), or the name of a shipped robot such as ``"five_bar"``
+        (:func:`parallel_lqr.registry.shipped_robots`).
 
     Returns
     -------
@@ -185,7 +179,6 @@ class ParallelRobot:
             )
         self.end_effector = self._end_effector_frame()
         self._poses: dict[str, np.ndarray] = {}
-        self._holding: dict[Any, Equilibrium] = {}
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -526,7 +519,7 @@ class ParallelRobot:
         it = 0
         while norm >= tol and it < max_iter:
             jac = self.constraint_jacobian(q)
-            step = _min_norm_solve(jac if columns is None else jac[:, columns], res)
+            step = min_norm_solve(jac if columns is None else jac[:, columns], res)
             alpha = 1.0
             while True:
                 if not vector:
@@ -554,7 +547,7 @@ class ParallelRobot:
         q, v = self.split(x)
         q = self.project_configuration(q)
         j = self.velocity_jacobian(q)
-        v = v - _min_norm_solve(j, j @ v)
+        v = v - min_norm_solve(j, j @ v)
         return np.concatenate([q, v])
 
     # ------------------------------------------------------------------- poses
@@ -698,43 +691,30 @@ class ParallelRobot:
         """World position of a frame's origin at q [m]."""
         return self.frame_placement(name, q).translation.copy()
 
-    # ---------------------------------------------------------------- dynamics
-    @cached_property
-    def dynamics(self) -> ConstrainedDynamics:
-        """The constrained dynamics of this robot (:mod:`parallel_lqr.dynamics`)."""
-        from parallel_lqr.dynamics import ConstrainedDynamics
+    # ------------------------------------------------------------ actuators
+    def effort_limits(self) -> np.ndarray:
+        """URDF effort limits of the actuated joints, in the order of u [N m or N].
 
-        return ConstrainedDynamics(self)
-
-    def equilibrium(
-        self, pose: str | np.ndarray | None = None, preload: float | np.ndarray | None = None
-    ) -> Equilibrium:
-        """Holding equilibrium at a pose, with the action a controller should use.
-
-        Where the holding action is unique this is it.  At a forward
-        singularity it is a family (:meth:`ConstrainedDynamics.equilibrium`)
-        and the member is, in this order: ``preload`` if given (0 gives the
-        minimum-norm action), the pose's ``preload`` in the YAML, or the
-        robust default of :func:`parallel_lqr.preload.choose_holding_action`
-        (computed once per pose by simulated pushes, then cached).
+        Raises
+        ------
+        RobotDescriptionError
+            Naming the URDF and the actuated joints whose ``effort`` limit is
+            missing, zero or not finite.
         """
-        name: str | None = None
-        if pose is None or isinstance(pose, str):
-            name = pose or self.default_pose_name()
-            q = self.pose(name)
-            if preload is None and name is not None:
-                preload = self.description.poses[name].preload
-        else:
-            q = self.project_configuration(pose)
-        eq = self.dynamics.equilibrium(q, preload=preload)
-        if preload is None and not eq.unique:
-            key = name if name is not None else tuple(np.round(q, 12))
-            if key not in self._holding:
-                from parallel_lqr.preload import choose_holding_action
-
-                self._holding[key] = choose_holding_action(self, q).equilibrium
-            eq = self._holding[key]
-        return eq
+        values = np.asarray(self.model.effortLimit, dtype=float)[self.actuated_v]
+        bad = [
+            f"{name} ({value:g})"
+            for name, value in zip(self.actuated_names, values, strict=True)
+            if not (np.isfinite(value) and value > 0)
+        ]
+        if bad:
+            raise RobotDescriptionError(
+                self.description.urdf,
+                "effort",
+                f"the actuated joint(s) {', '.join(bad)} need a positive, finite "
+                '<limit effort="..."/> in the URDF',
+            )
+        return values
 
     # ------------------------------------------------------------- internals
     def _check_q(self, q: np.ndarray) -> np.ndarray:
@@ -873,8 +853,7 @@ class ParallelRobot:
         for q in samples:
             self._kinematics(q)
             jac = self._phi_q_full()
-            sv = np.linalg.svd(jac, compute_uv=False)
-            rank = int(np.sum(sv > RANK_TOL * max(1.0, sv[0])))
+            rank = numerical_rank(np.linalg.svd(jac, compute_uv=False))
             if rank > best_rank:
                 best_rank, best_jac = rank, jac
         _, _, piv = scipy.linalg.qr(best_jac.T, pivoting=True, mode="economic")
@@ -936,15 +915,3 @@ def _build_model(description: RobotDescription, urdf_xml: str | None) -> pin.Mod
     if model.nv == 0:
         raise RobotDescriptionError(path, None, "the URDF has no movable joint")
     return model
-
-
-def _min_norm_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Minimum-norm solution of a x = b: a^T (a a^T)^-1 b, least squares if a a^T is singular."""
-    if a.shape[0] == 0:
-        return np.zeros(a.shape[1])
-    gram = a @ a.T
-    chol, y, info = _posv(gram, b, lower=0)
-    diag = np.abs(np.diag(chol))
-    if info != 0 or diag.min() < RANK_TOL * diag.max():  # cond(a) above ~1/RANK_TOL
-        return np.linalg.lstsq(a, b, rcond=None)[0]
-    return a.T @ y

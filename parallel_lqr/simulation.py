@@ -1,35 +1,33 @@
 """Closed-loop simulation of a parallel robot under a controller u = pi(x, t).
 
-The controller runs at its own rate with a zero-order hold (default 1 kHz).
-The plant is integrated with fixed-step RK4 (``substeps`` steps per control
-period) on the exact constrained dynamics, and after every step the state is
-projected back onto the manifold (Gauss-Newton on Phi, then v onto null(J)),
-so the drift stays at the projection tolerance; the residual ||F(x)|| before
-each projection is recorded as the measured drift.
+The controller runs at its own rate with a zero-order hold (default 1 kHz);
+measurement noise, delay and actuator saturation sit between it and the
+plant.  The plant (:class:`~parallel_lqr.plant.Plant`; by default
+:class:`~parallel_lqr.plant.PinocchioPlant`, RK4 on the exact constrained
+dynamics with a projection back onto the manifold) advances one control
+period at a time; the residual ||F(x)|| before each correction is recorded
+as the measured drift.  Settings come in one record,
+:class:`SimulationOptions`.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from parallel_lqr.errors import AssemblyError, DynamicsError, SimulationDiverged
-from parallel_lqr.integration import rk4_step
+from parallel_lqr.plant import Plant, as_plant
+from parallel_lqr.records import json_loads, names_array, write_record
 
 if TYPE_CHECKING:
     from parallel_lqr.robot import ParallelRobot
 
 Controller = Callable[[np.ndarray, float], np.ndarray]
-
-PROJECTION_TOL = 1e-12
-"""Drift ||F(x)|| below which a step's state is kept as it is (already on X)."""
 
 
 @dataclass(frozen=True)
@@ -91,6 +89,50 @@ def paper_disturbances(
     return out
 
 
+@dataclass(frozen=True)
+class SimulationOptions:
+    """Settings of one closed-loop run (:func:`simulate`); the defaults are the paper's.
+
+    Attributes
+    ----------
+    rate:
+        Controller rate [Hz]; the action is held between samples.
+    disturbances:
+        Force windows (:class:`Disturbance`).
+    effort_limit:
+        Actuator saturation [N m or N]: a number or one per actuator; ``True``
+        takes the URDF ``effort`` limits (:meth:`ParallelRobot.effort_limits`);
+        ``None``/``False`` means none.
+    noise:
+        Standard deviation of Gaussian measurement noise on q [rad] (and 10x
+        that on v [rad/s]) seen by the controller.
+    delay:
+        Control delay in periods (the action computed at step k acts at k + delay).
+    seed:
+        Seed of the measurement noise.
+    speed_limit:
+        Joint speed [rad/s] beyond which the run counts as diverged.
+    residual_limit:
+        Drift ||F(x)|| of one period beyond which the run counts as diverged.
+    raise_on_divergence:
+        Raise :class:`SimulationDiverged` (carrying the partial result) on
+        divergence; otherwise return the partial result with ``diverged_at``.
+    progress:
+        Show a progress bar.
+    """
+
+    rate: float = 1000.0
+    disturbances: Sequence[Disturbance] = ()
+    effort_limit: np.ndarray | float | bool | None = None
+    noise: float = 0.0
+    delay: int = 0
+    seed: int = 0
+    speed_limit: float = 200.0
+    residual_limit: float = 1e-3
+    raise_on_divergence: bool = True
+    progress: bool = False
+
+
 @dataclass
 class SimulationResult:
     """The record of one closed-loop run.
@@ -117,6 +159,9 @@ class SimulationResult:
         Names for files and plots.
     diverged_at:
         Time of divergence, or None.
+    plant, plant_settings:
+        The plant's :attr:`~parallel_lqr.plant.Plant.name` and
+        :attr:`~parallel_lqr.plant.Plant.settings`.
     """
 
     times: np.ndarray
@@ -130,6 +175,8 @@ class SimulationResult:
     joint_names: tuple[str, ...] = ()
     actuated_names: tuple[str, ...] = ()
     diverged_at: float | None = None
+    plant: str = "pinocchio"
+    plant_settings: dict[str, Any] = field(default_factory=dict)
 
     @property
     def saturated(self) -> bool:
@@ -137,30 +184,25 @@ class SimulationResult:
 
     def save(self, path: str | Path) -> Path:
         """Write the record as ``.npz`` (everything) or ``.csv`` (the time series)."""
-        path = Path(path)
-        if path.suffix == ".npz":
-            np.savez_compressed(
-                path,
-                times=self.times,
-                states=self.states,
-                actions=self.actions,
-                commanded=self.commanded,
-                forces=self.forces,
-                residuals=self.residuals,
-                joint_names=np.array(self.joint_names, dtype=str),
-                actuated_names=np.array(self.actuated_names, dtype=str),
-                meta=np.array(
-                    json.dumps(
-                        {
-                            "events": self.events,
-                            "disturbances": [d.__dict__ for d in self.disturbances],
-                            "diverged_at": self.diverged_at,
-                        },
-                        default=float,
-                    )
-                ),
-            )
-        elif path.suffix == ".csv":
+        arrays = {
+            "times": self.times,
+            "states": self.states,
+            "actions": self.actions,
+            "commanded": self.commanded,
+            "forces": self.forces,
+            "residuals": self.residuals,
+            "joint_names": names_array(self.joint_names),
+            "actuated_names": names_array(self.actuated_names),
+        }
+        meta = {
+            "events": self.events,
+            "disturbances": [d.__dict__ for d in self.disturbances],
+            "diverged_at": self.diverged_at,
+            "plant": self.plant,
+            "plant_settings": self.plant_settings,
+        }
+
+        def table() -> tuple[list[str], np.ndarray]:
             header = (
                 ["t"]
                 + [f"q:{j}" for j in self.joint_names]
@@ -168,19 +210,16 @@ class SimulationResult:
                 + [f"u:{a}" for a in self.actuated_names]
                 + ["fx", "fy", "fz", "residual"]
             )
-            table = np.column_stack(
-                [self.times, self.states, self.actions, self.forces, self.residuals]
-            )
-            np.savetxt(path, table, delimiter=",", header=",".join(header), comments="")
-        else:
-            raise ValueError(f"{path}: expected a .npz or .csv file name")
-        return path
+            columns = [self.times, self.states, self.actions, self.forces, self.residuals]
+            return header, np.column_stack(columns)
+
+        return write_record(path, arrays, meta, table)
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
         """Read a record written by :meth:`save` (``.npz``)."""
         with np.load(Path(path), allow_pickle=False) as f:
-            meta = json.loads(str(f["meta"]))
+            meta = json_loads(str(f["meta"]))
             return cls(
                 times=f["times"],
                 states=f["states"],
@@ -196,6 +235,8 @@ class SimulationResult:
                 joint_names=tuple(f["joint_names"].tolist()),
                 actuated_names=tuple(f["actuated_names"].tolist()),
                 diverged_at=meta["diverged_at"],
+                plant=meta.get("plant", "pinocchio"),
+                plant_settings=meta.get("plant_settings", {}),
             )
 
 
@@ -204,88 +245,66 @@ def simulate(
     controller: Controller,
     x0: np.ndarray,
     duration: float,
+    options: SimulationOptions = SimulationOptions(),
     *,
-    rate: float = 1000.0,
-    substeps: int = 1,
-    disturbances: Sequence[Disturbance] = (),
-    effort_limit: np.ndarray | float | bool | None = None,
-    noise: float = 0.0,
-    delay: int = 0,
-    plant: ParallelRobot | None = None,
-    seed: int = 0,
-    speed_limit: float = 200.0,
-    residual_limit: float = 1e-3,
-    progress: bool = False,
-    raise_on_divergence: bool = True,
+    plant: Plant | None = None,
 ) -> SimulationResult:
     """Run the closed loop ``x_dot = g(x, sat(pi(x~, t)))`` from ``x0`` for ``duration`` s.
 
     Parameters
     ----------
     robot:
-        The robot (the plant too, unless ``plant`` is given).
+        The controller's model (the plant too, unless ``plant`` is given).
     controller:
         ``u = controller(x, t)``.
     x0:
-        Initial state (projected onto the manifold first).
+        Initial state (the plant projects it onto its manifold first).
     duration:
         Length of the run [s].
-    rate:
-        Controller rate [Hz]; the action is held between samples.
-    substeps:
-        RK4 steps of the plant per control period.
-    disturbances:
-        Force windows (:class:`Disturbance`).
-    effort_limit:
-        Actuator saturation [N m]: a number or one per actuator; ``True``
-        takes the URDF ``effort`` limits; ``None``/``False`` means none.
-    noise:
-        Standard deviation of Gaussian measurement noise on q [rad] (and
-        on v, scaled by ``rate``-independent 10x) seen by the controller.
-    delay:
-        Control delay in periods (the action computed at step k acts at k + delay).
+    options:
+        Rate, disturbances, saturation, noise, delay, divergence bounds
+        (:class:`SimulationOptions`).
     plant:
-        A robot with other parameters (model error) to integrate instead.
-    seed:
-        Seed of the measurement noise.
-    speed_limit:
-        Joint speed [rad/s] beyond which the run counts as diverged.
-    residual_limit:
-        Pre-projection drift beyond which the run counts as diverged.
-    progress:
-        Show a progress bar.
-    raise_on_divergence:
-        Raise :class:`SimulationDiverged` (carrying the partial result) on
-        divergence; otherwise return the partial result with ``diverged_at``.
+        What to integrate (:class:`~parallel_lqr.plant.Plant`): default
+        ``PinocchioPlant(robot)``; ``PinocchioPlant(other_robot)`` for a model
+        error, ``PinocchioPlant(robot, substeps=4)`` for a finer integration.
+
+    Returns
+    -------
+    SimulationResult
+        Also carried by :class:`SimulationDiverged` when the run diverges
+        and ``options.raise_on_divergence`` is set.
     """
-    plant = plant or robot
-    if plant.nx != robot.nx or plant.nu != robot.nu:
-        raise DynamicsError("the plant must have the controller model's state and action sizes")
-    dyn = plant.dynamics
-    limit = _effort(robot, effort_limit)
+    if not isinstance(options, SimulationOptions):
+        raise DynamicsError(f"options must be a SimulationOptions, got {type(options).__name__}")
+    plant = as_plant(plant, robot)
+    model = plant.robot
+    limit = _effort(robot, options.effort_limit)
+    rate, noise, delay = options.rate, options.noise, options.delay
+    if rate <= 0:
+        raise DynamicsError(f"rate must be positive, got {rate}")
     dt = 1.0 / rate
-    h = dt / substeps
     n_steps = int(round(duration * rate))
-    rng = np.random.default_rng(seed)
-    ee = plant.end_effector
-    nq = plant.nq
-    # the RK4 stages move along the manifold: Pinocchio's integrate for ball joints
-    add = plant.state_integrate if plant.nq != plant.nv else None
+    rng = np.random.default_rng(options.seed)
+    ee = model.end_effector
+    nq, nv, nu = model.nq, model.nv, model.nu
+    # noise moves along the manifold: Pinocchio's integrate for ball joints
+    add = model.state_integrate if nq != nv else None
 
     times = np.empty(n_steps + 1)
-    states = np.empty((n_steps + 1, plant.nx))
-    actions = np.zeros((n_steps + 1, plant.nu))
-    commanded = np.zeros((n_steps + 1, plant.nu))
+    states = np.empty((n_steps + 1, model.nx))
+    actions = np.zeros((n_steps + 1, nu))
+    commanded = np.zeros((n_steps + 1, nu))
     forces = np.zeros((n_steps + 1, 3))
     residuals = np.zeros(n_steps + 1)
     events: list[dict[str, Any]] = []
-    queue = [np.zeros(plant.nu)] * delay
+    queue = [np.zeros(nu)] * delay
 
-    x = plant.project_state(np.asarray(x0, dtype=float))
-    windows = list(disturbances)
+    x = plant.reset(np.asarray(x0, dtype=float))
+    windows = list(options.disturbances)
     frame_of = {id(d): (d.frame if d.frame is not None else ee) for d in windows}
     saturating = False
-    bar = _progress(n_steps, progress)
+    bar = _progress(n_steps, options.progress)
     diverged_at = None
     message = ""
     k = 0
@@ -308,10 +327,10 @@ def simulate(
             if add is None:
                 seen = x.copy()
                 seen[:nq] += noise * rng.standard_normal(nq)
-                seen[nq:] += 10 * noise * rng.standard_normal(plant.nv)
+                seen[nq:] += 10 * noise * rng.standard_normal(nv)
             else:
-                scale = np.repeat([noise, 10 * noise], plant.nv)
-                seen = add(x, scale * rng.standard_normal(2 * plant.nv))
+                scale = np.repeat([noise, 10 * noise], nv)
+                seen = add(x, scale * rng.standard_normal(2 * nv))
         u_cmd = np.asarray(controller(seen, t), dtype=float)
         if delay:
             queue.append(u_cmd)
@@ -326,17 +345,15 @@ def simulate(
             saturating = now
         actions[k] = u
         try:
-            for _ in range(substeps):
-                x = _rk4(dyn, x, u, h, external, add)
-            residuals[k + 1] = float(np.linalg.norm(plant.state_constraint(x)))
+            x = plant.step(u, external, dt)
+            residuals[k + 1] = plant.residual(x)
             if not math.isfinite(x @ x):
                 raise FloatingPointError("non-finite state")
-            if residuals[k + 1] > residual_limit:
+            if residuals[k + 1] > options.residual_limit:
                 raise FloatingPointError(f"constraint drift {residuals[k + 1]:.3g} in one step")
-            if np.abs(x[nq:]).max() > speed_limit:
-                raise FloatingPointError(f"joint speed above {speed_limit:g} rad/s")
-            if residuals[k + 1] > PROJECTION_TOL:
-                x = plant.project_state(x)
+            if np.abs(x[nq:]).max() > options.speed_limit:
+                raise FloatingPointError(f"joint speed above {options.speed_limit:g} rad/s")
+            x = plant.project(x)
         except (FloatingPointError, AssemblyError, np.linalg.LinAlgError) as exc:
             diverged_at = t + dt
             message = str(exc)
@@ -356,27 +373,17 @@ def simulate(
         residuals=residuals[:n],
         events=events,
         disturbances=windows,
-        joint_names=plant.joint_names,
-        actuated_names=plant.actuated_names,
+        joint_names=model.joint_names,
+        actuated_names=model.actuated_names,
         diverged_at=diverged_at,
+        plant=plant.name,
+        plant_settings=dict(plant.settings),
     )
-    if diverged_at is not None and raise_on_divergence:
+    if diverged_at is not None and options.raise_on_divergence:
         raise SimulationDiverged(
             f"the simulation diverged at t = {diverged_at:.4g} s: {message}", result
         )
     return result
-
-
-def _rk4(
-    dyn: Any, x: np.ndarray, u: np.ndarray, h: float, external: dict, add: Any = None
-) -> np.ndarray:
-    """One RK4 step of the plant with u held, through the retraction ``add`` (ball joints)."""
-    return rk4_step(partial(_field, dyn, u, external), 0.0, x, h, add)
-
-
-def _field(dyn: Any, u: np.ndarray, external: dict, t: float, x: np.ndarray) -> np.ndarray:
-    """The closed-loop vector field over one control period (u held)."""
-    return dyn.g(x, u, external)
 
 
 def _wrench(force: Sequence[float]) -> np.ndarray:
@@ -388,13 +395,7 @@ def _effort(robot: ParallelRobot, limit: np.ndarray | float | bool | None) -> np
     if limit is None or limit is False:
         return None
     if limit is True:
-        values = robot.model.effortLimit[robot.actuated_v]
-        if not np.all(np.isfinite(values)) or np.any(values <= 0):
-            raise DynamicsError(
-                f"{robot.description.urdf}: actuated joints need positive URDF effort limits "
-                f"to saturate at them, got {values.tolist()}"
-            )
-        return np.asarray(values, dtype=float)
+        return robot.effort_limits()
     return np.broadcast_to(np.asarray(limit, dtype=float), (robot.nu,)).copy()
 
 

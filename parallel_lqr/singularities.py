@@ -37,8 +37,8 @@ import pinocchio as pin
 import yaml
 
 from parallel_lqr.errors import AssemblyError, DynamicsError, RobotDescriptionError
+from parallel_lqr.linalg import null_space
 from parallel_lqr.robot import ParallelRobot
-from parallel_lqr.tangent import null_space
 
 SINGULAR_TOL = 1e-8
 """Relative smallest singular value of Phi_r below which a pose counts as singular."""

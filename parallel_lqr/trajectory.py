@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from parallel_lqr.errors import TrajectoryError
+from parallel_lqr.records import json_loads, names_array, write_record
 
 
 @dataclass(frozen=True)
@@ -125,24 +126,19 @@ class Trajectory:
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> Path:
         """Write to ``.npz`` or ``.csv`` (by suffix)."""
-        path = Path(path)
-        if path.suffix == ".npz":
-            np.savez_compressed(
-                path,
-                times=self.times,
-                states=self.states,
-                actions=self.actions,
-                joint_names=np.array(self.joint_names, dtype=str),
-                actuated_names=np.array(self.actuated_names, dtype=str),
-                meta=np.array(_json_dumps(self.meta)),
-            )
-        elif path.suffix == ".csv":
+        arrays = {
+            "times": self.times,
+            "states": self.states,
+            "actions": self.actions,
+            "joint_names": names_array(self.joint_names),
+            "actuated_names": names_array(self.actuated_names),
+        }
+
+        def table() -> tuple[list[str], np.ndarray]:
             header = ["t", *self._state_labels(), *self._action_labels()]
-            table = np.column_stack([self.times, self.states, self.actions])
-            np.savetxt(path, table, delimiter=",", header=",".join(header), comments="")
-        else:
-            raise TrajectoryError(f"{path}: expected a .npz or .csv file name")
-        return path
+            return header, np.column_stack([self.times, self.states, self.actions])
+
+        return write_record(path, arrays, self.meta, table, error=TrajectoryError)
 
     @classmethod
     def load(cls, path: str | Path, nx: int | None = None) -> Trajectory:
@@ -153,7 +149,7 @@ class Trajectory:
         try:
             if path.suffix == ".npz":
                 with np.load(path, allow_pickle=False) as f:
-                    meta = _json_loads(str(f["meta"])) if "meta" in f else {}
+                    meta = json_loads(str(f["meta"])) if "meta" in f else {}
                     return cls(
                         f["times"],
                         f["states"],
@@ -188,15 +184,3 @@ class Trajectory:
     def _action_labels(self) -> list[str]:
         names = self.actuated_names if len(self.actuated_names) == self.nu else range(self.nu)
         return [f"u:{j}" for j in names]
-
-
-def _json_dumps(meta: dict[str, Any]) -> str:
-    import json
-
-    return json.dumps(meta, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o))
-
-
-def _json_loads(text: str) -> dict[str, Any]:
-    import json
-
-    return json.loads(text) if text else {}

@@ -15,12 +15,12 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from parallel_lqr import ParallelRobot, load_robot
+from parallel_lqr import ParallelRobot, load_robot, robot_path
 
 from .helpers import CHROMEDRIVER, CHROMIUM, CHROMIUM_FLAGS
 
 ROOT = Path(__file__).resolve().parents[1]
-FIVE_BAR = ROOT / "robots" / "five_bar" / "five_bar.yaml"
+FIVE_BAR = robot_path("five_bar")
 
 
 @pytest.fixture(scope="session", autouse=True)

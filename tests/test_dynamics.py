@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from parallel_lqr import DynamicsError
-from parallel_lqr.dynamics import ConstrainedDynamics
+from parallel_lqr.dynamics import ConstrainedDynamics, dynamics_of
+from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.tangent import tangent_basis
 
 from .test_robot import random_state
@@ -37,9 +38,9 @@ def test_g_x_along_the_tangent_space_matches_finite_differences(five_bar, spatia
         x = random_state(robot, rng, spread)
         u = 5 * rng.standard_normal(robot.nu)
         ext = {frame: 5 * rng.standard_normal(size)}
-        lin = robot.dynamics.derivatives(x, u, ext)
+        lin = dynamics_of(robot).derivatives(x, u, ext)
         basis = tangent_basis(robot.state_constraint_jacobian(x))
-        fd = fd4(lambda y: robot.dynamics.g(y, u, ext), x, basis)
+        fd = fd4(lambda y: dynamics_of(robot).g(y, u, ext), x, basis)
         assert relative_error(lin.g_x @ basis, fd) < 1e-6
 
 
@@ -49,10 +50,10 @@ def test_g_u_matches_finite_differences(five_bar, spatial_robot, seed):
     for robot, _, _, spread in robots(five_bar, spatial_robot):
         x = random_state(robot, rng, spread)
         u = 5 * rng.standard_normal(robot.nu)
-        lin = robot.dynamics.derivatives(x, u)
-        fd = fd4(lambda w: robot.dynamics.g(x, w), u, np.eye(robot.nu))
+        lin = dynamics_of(robot).derivatives(x, u)
+        fd = fd4(lambda w: dynamics_of(robot).g(x, w), u, np.eye(robot.nu))
         assert relative_error(lin.g_u, fd) < 1e-6
-        np.testing.assert_allclose(lin.xdot, robot.dynamics.g(x, u), atol=1e-12)
+        np.testing.assert_allclose(lin.xdot, dynamics_of(robot).g(x, u), atol=1e-12)
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -60,7 +61,7 @@ def test_g_keeps_the_state_on_the_manifold(five_bar, spatial_robot, seed):
     rng = np.random.default_rng(200 + seed)
     for robot, frame, size, spread in robots(five_bar, spatial_robot):
         x = random_state(robot, rng, spread)
-        xdot = robot.dynamics.g(
+        xdot = dynamics_of(robot).g(
             x, rng.standard_normal(robot.nu), {frame: rng.standard_normal(size)}
         )
         # d/dt F(x) = F_x xdot: position rows give J v = 0, velocity rows J a + Jdot v = 0
@@ -70,8 +71,8 @@ def test_g_keeps_the_state_on_the_manifold(five_bar, spatial_robot, seed):
 def test_finite_difference_baseline_agrees_with_exact_derivatives(five_bar):
     x = random_state(five_bar, np.random.default_rng(7), 0.4)
     u = np.array([3.0, -2.0])
-    exact = five_bar.dynamics.derivatives(x, u)
-    fd = five_bar.dynamics.finite_difference_derivatives(x, u)
+    exact = dynamics_of(five_bar).derivatives(x, u)
+    fd = dynamics_of(five_bar).finite_difference_derivatives(x, u)
     assert relative_error(exact.g_x, fd.g_x) < 1e-6
     assert relative_error(exact.g_u, fd.g_u) < 1e-6
 
@@ -91,7 +92,7 @@ def test_unconstrained_energy_is_conserved_over_5s(five_bar):
     """u = 0, no damping: g integrated tightly (DOP853) keeps the energy to 1e-6 relative."""
     from scipy.integrate import solve_ivp
 
-    dyn = five_bar.dynamics
+    dyn = dynamics_of(five_bar)
     x0 = five_bar.state(five_bar.pose("home"))
     zero = np.zeros(2)
     sol = solve_ivp(
@@ -104,17 +105,17 @@ def test_unconstrained_energy_is_conserved_over_5s(five_bar):
 
 
 def test_home_has_a_unique_holding_action(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     assert eq.unique and eq.family_dim == 0
     assert eq.residual < 1e-9
     np.testing.assert_allclose(eq.u, eq.u_min)
 
 
 def test_upright_holding_actions_form_a_family(five_bar):
-    eq = five_bar.dynamics.equilibrium(five_bar.pose("upright"))
+    eq = dynamics_of(five_bar).equilibrium(five_bar.pose("upright"))
     assert not eq.unique and eq.family_dim == 1
     for s in (-50.0, 0.0, 10.0, 100.0):
-        member = five_bar.dynamics.equilibrium(five_bar.pose("upright"), preload=s)
+        member = dynamics_of(five_bar).equilibrium(five_bar.pose("upright"), preload=s)
         assert member.residual < 1e-9
         np.testing.assert_allclose(member.u, eq.u_min + s * eq.family[:, 0])
     # the preload is antagonistic: equal and opposite torques on the two actuators
@@ -124,29 +125,29 @@ def test_upright_holding_actions_form_a_family(five_bar):
 def test_inverse_dynamics_reproduces_forward_dynamics_away_from_singularities(five_bar):
     x = random_state(five_bar, np.random.default_rng(9), 0.2)
     u = np.array([4.0, -3.0])
-    fwd = five_bar.dynamics.forward(x, u)
-    inv = five_bar.dynamics.inverse_dynamics(x, fwd.a[five_bar.actuated_v])
+    fwd = dynamics_of(five_bar).forward(x, u)
+    inv = dynamics_of(five_bar).inverse_dynamics(x, fwd.a[five_bar.actuated_v])
     np.testing.assert_allclose(inv.u, u, atol=1e-8)
     assert inv.residual < 1e-9 and inv.condition < 1e3
 
 
 def test_inverse_dynamics_blows_up_near_the_forward_singularity(five_bar):
     x = five_bar.state(five_bar.pose("upright"))
-    inv = five_bar.dynamics.inverse_dynamics(x, np.array([1.0, -1.0]))
+    inv = dynamics_of(five_bar).inverse_dynamics(x, np.array([1.0, -1.0]))
     assert inv.condition > 1e12
 
 
 def test_bad_action_shape_is_reported(five_bar):
     with pytest.raises(DynamicsError, match=r"expected an action of 2 values \(q1, q5\)"):
-        five_bar.dynamics.g(five_bar.state(five_bar.pose()), np.zeros(3))
+        dynamics_of(five_bar).g(five_bar.state(five_bar.pose()), np.zeros(3))
 
 
 def test_bad_external_force_is_reported(five_bar):
     x = five_bar.state(five_bar.pose())
     with pytest.raises(DynamicsError, match="unknown frame 'hand'"):
-        five_bar.dynamics.g(x, np.zeros(2), {"hand": np.zeros(3)})
+        dynamics_of(five_bar).g(x, np.zeros(2), {"hand": np.zeros(3)})
     with pytest.raises(DynamicsError, match="expected 3 .* or 6"):
-        five_bar.dynamics.g(x, np.zeros(2), {"end_effector": np.zeros(2)})
+        dynamics_of(five_bar).g(x, np.zeros(2), {"end_effector": np.zeros(2)})
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -182,7 +183,7 @@ def test_forward_dynamics_equals_pinocchio_constraint_dynamics(five_bar, spatial
         for mu in (1e-8, 1e-10):
             settings = pin.ProximalSettings(1e-14, mu, 200)
             a_pin = pin.constraintDynamics(model, data, q, v, robot.S @ u, models, datas, settings)
-            np.testing.assert_allclose(a_pin, robot.dynamics.forward(x, u).a, atol=1e-8)
+            np.testing.assert_allclose(a_pin, dynamics_of(robot).forward(x, u).a, atol=1e-8)
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -194,5 +195,5 @@ def test_g_through_pinocchio_equals_the_kkt_solve(five_bar, spatial_robot, seed)
         u = 5 * rng.standard_normal(robot.nu)
         ext = {frame: 5 * rng.standard_normal(size)}
         np.testing.assert_allclose(
-            robot.dynamics.g(x, u, ext), robot.dynamics.forward(x, u, ext).xdot, atol=1e-10
+            dynamics_of(robot).g(x, u, ext), dynamics_of(robot).forward(x, u, ext).xdot, atol=1e-10
         )

@@ -34,7 +34,8 @@ from parallel_lqr.export import (
 from parallel_lqr.export.codegen import difference_code
 from parallel_lqr.export.design import export_robot
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
-from parallel_lqr.simulation import paper_disturbances, simulate
+from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.simulation import SimulationOptions, paper_disturbances, simulate
 from parallel_lqr.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,7 +57,7 @@ def assert_same_action(u_c, u_py, scale):
 # ------------------------------------------------------------------ fixtures
 @pytest.fixture(scope="module")
 def fixed(five_bar):
-    return FixedPointLQR(five_bar, five_bar.equilibrium("upright"))
+    return FixedPointLQR(five_bar, holding_equilibrium(five_bar, "upright"))
 
 
 @pytest.fixture(scope="module")
@@ -149,7 +150,7 @@ def test_trajectory_law_on_non_uniform_knots_searches_as_python(five_bar, throw,
 
 
 def test_discrete_time_design_exports_its_own_gain(five_bar, tmp_path):
-    law = FixedPointLQR(five_bar, five_bar.equilibrium("home"), rate=500.0)
+    law = FixedPointLQR(five_bar, holding_equilibrium(five_bar, "home"), rate=500.0)
     export_c(law, tmp_path)
     header = (tmp_path / "plqr_law.h").read_text()
     assert "#define PLQR_RATE_HZ 500.0" in header
@@ -279,7 +280,7 @@ def test_export_refuses_other_controllers(five_bar):
     from parallel_lqr.ct import ComputedTorque
 
     with pytest.raises(ExportError, match="expected a FixedPointLQR or a TrajectoryLQR"):
-        exported_law(ComputedTorque(five_bar, five_bar.equilibrium("home").x))
+        exported_law(ComputedTorque(five_bar, holding_equilibrium(five_bar, "home").x))
 
 
 # ------------------------------------------------------------- every robot
@@ -288,7 +289,7 @@ def test_export_works_for_every_shipped_robot(path, tmp_path):
     robot = load_robot(path)
     export, summary = export_robot(robot, tmp_path / "fixed")
     law = load_compiled(tmp_path / "fixed")
-    ctrl = FixedPointLQR(robot, robot.equilibrium(summary["pose"]))
+    ctrl = FixedPointLQR(robot, holding_equilibrium(robot, summary["pose"]))
     rng = np.random.default_rng(4)
     for _ in range(200):
         x = ctrl.result.x0 + 0.01 * rng.standard_normal(robot.nx)
@@ -385,10 +386,12 @@ def test_joint_types_without_c_difference_are_refused():
 # ------------------------------------------------------------- in the loop
 @pytest.mark.slow  # over ~20 s on a loaded 2-core machine
 def test_case_a_with_the_compiled_law_in_the_loop_gives_the_python_record(five_bar, fixed, fixed_c):
-    eq = five_bar.equilibrium("upright")
+    eq = holding_equilibrium(five_bar, "upright")
     pushes = paper_disturbances(30.0, seed=0)
     runs = [
-        simulate(five_bar, ctrl, eq.x, 30.0, disturbances=pushes, effort_limit=True)
+        simulate(
+            five_bar, ctrl, eq.x, 30.0, SimulationOptions(disturbances=pushes, effort_limit=True)
+        )
         for ctrl in (fixed, fixed_c)
     ]
     # to 1e-12 through the first two pushes; over the whole 30 s the records part by
@@ -454,7 +457,7 @@ def test_hardware_loop_skeleton_holds_the_five_bar_over_a_pipe(five_bar, fixed, 
         extra=(f"-I{tmp_path / 'law'}", "-DPLQR_LOOP_REALTIME"),
     )
     assert _build_loop_realtime.is_file()
-    eq = five_bar.equilibrium("upright")
+    eq = holding_equilibrium(five_bar, "upright")
     pushes = paper_disturbances(3.0, seed=0)
     with subprocess.Popen(
         [str(exe)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
@@ -464,14 +467,15 @@ def test_hardware_loop_skeleton_holds_the_five_bar_over_a_pipe(five_bar, fixed, 
             _PipeController(proc, five_bar.nu),
             eq.x,
             3.0,
-            disturbances=pushes,
-            effort_limit=True,
+            SimulationOptions(disturbances=pushes, effort_limit=True),
         )
         proc.stdin.close()
         log = proc.stderr.read().decode()
         assert proc.wait(timeout=10) == 0
     assert "hardware_loop: five_bar, 3000 periods, 0 refused inputs" in log
-    res_py = simulate(five_bar, fixed, eq.x, 3.0, disturbances=pushes, effort_limit=True)
+    res_py = simulate(
+        five_bar, fixed, eq.x, 3.0, SimulationOptions(disturbances=pushes, effort_limit=True)
+    )
     _assert_same_records(res_py, res_pipe)
 
 

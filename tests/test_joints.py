@@ -9,10 +9,14 @@ import pinocchio as pin
 import pytest
 
 from parallel_lqr import RobotDescriptionError, load_robot
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.joints import JOINT_TYPES
+from parallel_lqr.linalg import null_space
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
-from parallel_lqr.simulation import simulate
-from parallel_lqr.tangent import null_space, tangent_basis
+from parallel_lqr.plant import PinocchioPlant
+from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.simulation import SimulationOptions, simulate
+from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
 
 DATA = Path(__file__).resolve().parent / "data" / "rssr"
@@ -104,7 +108,7 @@ def test_gepetto_joint_keys_give_the_same_model_as_the_native_joint_types(native
     np.testing.assert_allclose(a.constraint_jacobian(q), b.constraint_jacobian(q), atol=1e-15)
     x = a.state(q)
     u = np.array([0.7])
-    np.testing.assert_allclose(a.dynamics.g(x, u), b.dynamics.g(x, u), atol=1e-12)
+    np.testing.assert_allclose(dynamics_of(a).g(x, u), dynamics_of(b).g(x, u), atol=1e-12)
 
 
 def test_a_fixed_joint_type_locks_the_joint_at_its_urdf_zero(tmp_path):
@@ -224,14 +228,18 @@ def test_g_x_along_the_tangent_space_matches_finite_differences_with_the_retract
     x = manifold_state(robot, rng)
     u = rng.standard_normal(robot.nu)
     ext = {"rod": rng.standard_normal(6)}
-    lin = robot.dynamics.derivatives(x, u, ext)
+    lin = dynamics_of(robot).derivatives(x, u, ext)
     basis = tangent_basis(robot.state_constraint_jacobian(x))
-    fd = fd4_along(robot, lambda y: robot.dynamics.g(y, u, ext), x, basis)
+    fd = fd4_along(robot, lambda y: dynamics_of(robot).g(y, u, ext), x, basis)
     assert lin.g_x.shape == (robot.ndx, robot.ndx)
     assert relative_error(lin.g_x @ basis, fd) < 1e-6
     fd_u = np.column_stack(
         [
-            (robot.dynamics.g(x, u + 1e-6 * e, ext) - robot.dynamics.g(x, u - 1e-6 * e, ext)) / 2e-6
+            (
+                dynamics_of(robot).g(x, u + 1e-6 * e, ext)
+                - dynamics_of(robot).g(x, u - 1e-6 * e, ext)
+            )
+            / 2e-6
             for e in np.eye(robot.nu)
         ]
     )
@@ -242,8 +250,8 @@ def test_finite_difference_baseline_perturbs_along_the_tangent_coordinates(ball)
     x = manifold_state(ball, np.random.default_rng(3))
     u = np.array([0.4])
     basis = tangent_basis(ball.state_constraint_jacobian(x))
-    exact = ball.dynamics.derivatives(x, u)
-    fd = ball.dynamics.finite_difference_derivatives(x, u)
+    exact = dynamics_of(ball).derivatives(x, u)
+    fd = dynamics_of(ball).finite_difference_derivatives(x, u)
     assert fd.g_x.shape == (ball.ndx, ball.ndx)
     assert relative_error(fd.g_x @ basis, exact.g_x @ basis) < 1e-5
 
@@ -277,11 +285,11 @@ def test_the_idle_spin_of_a_rod_between_two_balls_is_refused_by_the_pbh_test(bal
     from parallel_lqr import NotStabilizableError
 
     with pytest.raises(NotStabilizableError, match="cannot reach them"):
-        FixedPointLQR(ball, ball.equilibrium("home"))
+        FixedPointLQR(ball, holding_equilibrium(ball, "home"))
 
 
 def test_fixed_point_lqr_on_a_ball_joint_robot_is_stable_and_acts_on_x_minus_x0(coupled):
-    lqr = FixedPointLQR(coupled, coupled.equilibrium("rest"))
+    lqr = FixedPointLQR(coupled, holding_equilibrium(coupled, "rest"))
     assert lqr.result.G.shape == (1, coupled.ndx)
     assert np.all(lqr.result.poles.real < 0)
     x0 = lqr.result.x0
@@ -293,9 +301,11 @@ def test_fixed_point_lqr_on_a_ball_joint_robot_is_stable_and_acts_on_x_minus_x0(
 def test_lqr_brings_the_ball_robot_back_after_a_push_in_simulation(coupled):
     from parallel_lqr.simulation import Disturbance
 
-    lqr = FixedPointLQR(coupled, coupled.equilibrium("rest"))
+    lqr = FixedPointLQR(coupled, holding_equilibrium(coupled, "rest"))
     push = Disturbance(start=0.1, duration=0.05, force=(0.5, 0.0, 0.0), frame="rod_end")
-    res = simulate(coupled, lqr, lqr.result.x0, 4.0, rate=1000, disturbances=[push])
+    res = simulate(
+        coupled, lqr, lqr.result.x0, 4.0, SimulationOptions(rate=1000, disturbances=[push])
+    )
     assert res.diverged_at is None
     quat = res.states[:, 1:5]
     assert np.abs(np.linalg.norm(quat, axis=1) - 1).max() < 1e-12
@@ -312,13 +322,20 @@ def test_unactuated_ball_robot_conserves_energy_in_simulation(ball):
     """u = 0: RK4 on the manifold, with projection, keeps the energy to 1e-6 relative over 1 s."""
     rng = np.random.default_rng(5)
     x0 = manifold_state(ball, rng)
-    res = simulate(ball, lambda x, t: np.zeros(1), x0, 1.0, rate=2000, substeps=2)
-    energy = np.array([ball.dynamics.energy(x) for x in res.states])
+    res = simulate(
+        ball,
+        lambda x, t: np.zeros(1),
+        x0,
+        1.0,
+        SimulationOptions(rate=2000),
+        plant=PinocchioPlant(ball, substeps=2),
+    )
+    energy = np.array([dynamics_of(ball).energy(x) for x in res.states])
     assert np.abs(energy - energy[0]).max() < 1e-6 * max(1.0, abs(energy[0]))
 
 
 def test_trajectory_lqr_on_a_held_ball_pose_tends_to_the_fixed_point_gain(coupled):
-    eq = coupled.equilibrium("rest")
+    eq = holding_equilibrium(coupled, "rest")
     ref = Trajectory.constant(eq.x, eq.u, 30.0, 0.05)
     traj = TrajectoryLQR(coupled, ref)
     fixed = FixedPointLQR(coupled, eq)

@@ -7,6 +7,7 @@ import pytest
 import scipy.linalg
 
 from parallel_lqr import ControllerError, NotStabilizableError
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.lqr import (
     FixedPointLQR,
     TrajectoryLQR,
@@ -17,12 +18,14 @@ from parallel_lqr.lqr import (
     weights,
     zero_order_hold,
 )
-from parallel_lqr.simulation import simulate
+from parallel_lqr.plant import PinocchioPlant
+from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.simulation import SimulationOptions, simulate
 from parallel_lqr.trajectory import Trajectory
 
 
 def test_full_state_lqr_is_not_stabilizable_as_section_iii_says(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     q, r = weights(five_bar)
     with pytest.raises(
         NotStabilizableError, match="full-state LQR: the linearisation is not stabilizable"
@@ -32,7 +35,7 @@ def test_full_state_lqr_is_not_stabilizable_as_section_iii_says(five_bar):
 
 @pytest.mark.parametrize("pose", ["home", "upright"])
 def test_tangent_lqr_stabilizes_home_and_the_singular_upright_pose(five_bar, pose):
-    ctrl = FixedPointLQR(five_bar, five_bar.equilibrium(pose))
+    ctrl = FixedPointLQR(five_bar, holding_equilibrium(five_bar, pose))
     res = ctrl.result
     assert np.all(res.poles.real < 0)
     assert res.K.shape == (2, 4) and res.U.shape == (8, 4)
@@ -49,7 +52,7 @@ def test_tangent_lqr_stabilizes_home_and_the_singular_upright_pose(five_bar, pos
 
 
 def test_minimum_norm_action_at_upright_is_refused_with_the_package_error(five_bar):
-    eq = five_bar.equilibrium("upright", preload=0.0)
+    eq = holding_equilibrium(five_bar, "upright", preload=0.0)
     a, b, _ = tangent_linearization(five_bar, eq.x, eq.u)
     report = stabilizability(a, b)
     assert not report.stabilizable and report.uncontrollable.real.max() > 1.0
@@ -59,8 +62,8 @@ def test_minimum_norm_action_at_upright_is_refused_with_the_package_error(five_b
 
 
 def test_linearisation_in_a_tangent_basis(five_bar):
-    eq = five_bar.equilibrium("home")
-    lin = five_bar.dynamics.derivatives(eq.x, eq.u)
+    eq = holding_equilibrium(five_bar, "home")
+    lin = dynamics_of(five_bar).derivatives(eq.x, eq.u)
     a, b, basis = tangent_linearization(five_bar, eq.x, eq.u)
     np.testing.assert_allclose(lin.in_basis(basis)[0], a)
     np.testing.assert_allclose(lin.in_basis(basis)[1], b)
@@ -69,7 +72,7 @@ def test_linearisation_in_a_tangent_basis(five_bar):
 
 
 def test_open_loop_poles_do_not_depend_on_the_basis(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     a, _, basis = tangent_linearization(five_bar, eq.x, eq.u)
     rot = scipy.linalg.qr(np.random.default_rng(0).standard_normal((4, 4)))[0]
     a2, _, _ = tangent_linearization(five_bar, eq.x, eq.u, basis @ rot)
@@ -79,7 +82,7 @@ def test_open_loop_poles_do_not_depend_on_the_basis(five_bar):
 
 
 def test_discrete_gain_converges_to_the_continuous_one_as_the_rate_grows(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     k_c = FixedPointLQR(five_bar, eq).result.K
     errors = [
         np.abs(FixedPointLQR(five_bar, eq, rate=rate).result.K - k_c).max()
@@ -104,7 +107,7 @@ def test_per_joint_weights_and_bad_weights(five_bar):
     assert r[0, 0] == 1.0 and r[1, 1] == 3.0
     with pytest.raises(ControllerError, match="unknown joint.*'q9'"):
         weights(five_bar, k_q={"q9": 1.0})
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     with pytest.raises(ControllerError, match="Q must be a 8x8 matrix"):
         FixedPointLQR(five_bar, eq, Q=np.eye(3))
     with pytest.raises(ControllerError, match="R must be positive definite"):
@@ -114,7 +117,7 @@ def test_per_joint_weights_and_bad_weights(five_bar):
 
 
 def test_trajectory_gain_converges_to_the_fixed_point_gain(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     ref = Trajectory.constant(eq.x, eq.u, 3.0, 1e-2)
     fixed = FixedPointLQR(five_bar, eq).result
     traj = TrajectoryLQR(five_bar, ref, S_final=np.zeros((4, 4))).result
@@ -126,9 +129,16 @@ def test_trajectory_gain_converges_to_the_fixed_point_gain(five_bar):
 
 def swing(five_bar, duration=1.0, dt=2e-3):
     """Open-loop swing from home under a smooth torque, integrated finely: a feasible reference."""
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     ctrl = lambda x, t: eq.u + np.array([15.0, -10.0]) * np.sin(2 * np.pi * t)  # noqa: E731
-    res = simulate(five_bar, ctrl, eq.x, duration, rate=1 / dt, substeps=4)
+    res = simulate(
+        five_bar,
+        ctrl,
+        eq.x,
+        duration,
+        SimulationOptions(rate=1 / dt),
+        plant=PinocchioPlant(five_bar, substeps=4),
+    )
     return Trajectory(res.times, res.states, res.actions)
 
 
@@ -153,7 +163,7 @@ def test_closed_loop_along_a_trajectory_converges_from_a_perturbation(five_bar):
     ctrl = TrajectoryLQR(five_bar, ref)
     x0 = ref.states[0].copy()
     x0[:4] += np.array([0.02, 0.0, -0.02, 0.0])
-    res = simulate(five_bar, ctrl, x0, ref.duration, rate=1000)
+    res = simulate(five_bar, ctrl, x0, ref.duration, SimulationOptions(rate=1000))
     err = np.abs(res.states[:, :4] - np.array([ref.at(t)[0][:4] for t in res.times])).max(axis=1)
     assert err[0] > 3e-3 and err[-1] < 1e-3
 
@@ -175,7 +185,7 @@ def test_reference_shape_mismatch_is_reported(five_bar):
 
 
 def test_synthesis_records_disjoint_part_timings_inside_its_total(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     timings = TrajectoryLQR(five_bar, Trajectory.constant(eq.x, eq.u, 0.05, 1e-3)).result.timings
     assert set(timings) == {"basis", "linearisation", "riccati", "total"}
     parts = [timings[p] for p in ("basis", "linearisation", "riccati")]

@@ -9,6 +9,7 @@ from scipy.integrate import solve_ivp
 
 from parallel_lqr import DynamicsError, TrajectoryError, load_robot
 from parallel_lqr import planning as P
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.integration import rk4_step
 from parallel_lqr.tangent import null_space
 from parallel_lqr.trajectory import Trajectory
@@ -41,7 +42,7 @@ def open_loop_error(robot, ref: Trajectory, t0: float, window: float = 0.05) -> 
     worst = 0.0
     for k in range(k0, k1):
         sol = solve_ivp(
-            lambda t, y: robot.dynamics.g(y, ref.at(t)[1]),
+            lambda t, y: dynamics_of(robot).g(y, ref.at(t)[1]),
             (ref.times[k], ref.times[k + 1]),
             x,
             method="DOP853",
@@ -101,7 +102,7 @@ def test_stored_throw_starts_at_rest_low_and_ends_high_and_fast(five_bar, throw)
     x_start, x_end = throw.states[0], throw.states[-1]
     assert np.all(x_start[five_bar.nq :] == 0.0)
     # the first action holds the load: the start is an equilibrium
-    assert np.linalg.norm(five_bar.dynamics.g(x_start, throw.actions[0])) < 1e-10
+    assert np.linalg.norm(dynamics_of(five_bar).g(x_start, throw.actions[0])) < 1e-10
     p0, _ = P.frame_motion(five_bar, "end_effector", x_start)
     p1, v1 = P.frame_motion(five_bar, "end_effector", x_end)
     assert p0[1] < -2.0
@@ -119,7 +120,7 @@ def test_stored_throw_keeps_one_working_mode(five_bar, throw):
 
 def test_stored_throw_balances_energy_with_actuator_work(five_bar, throw):
     # dE/dt = u . v_actuated for the conservative constrained dynamics
-    energy = np.array([five_bar.dynamics.energy(x) for x in throw.states])
+    energy = np.array([dynamics_of(five_bar).energy(x) for x in throw.states])
     v_act = throw.states[:, five_bar.nq + five_bar.actuated_v]
     power = np.einsum("ka,ka->k", throw.actions, v_act)
     work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(throw.times))])
@@ -152,7 +153,7 @@ def test_stored_throw_is_tracked_through_both_crossings(five_bar, throw):
     dt = 1e-3
 
     def closed_loop(t, y):
-        return five_bar.dynamics.g(y, ctrl(y, t))
+        return dynamics_of(five_bar).g(y, ctrl(y, t))
 
     errors = []
     for k in range(throw.times.size - 1):
@@ -337,7 +338,7 @@ def test_integrate_moves_a_ball_joint_robot_along_its_retraction(ball_robot):
     assert np.abs(np.linalg.norm(quat, axis=1) - 1.0).max() < 1e-12
     assert max(np.linalg.norm(ball_robot.state_constraint(x)) for x in rollout.states) < 1e-9
     # unactuated and undamped: RK4 at 1 ms with projection keeps the energy
-    energy = np.array([ball_robot.dynamics.energy(x) for x in rollout.states])
+    energy = np.array([dynamics_of(ball_robot).energy(x) for x in rollout.states])
     assert np.abs(energy - energy[0]).max() < 1e-6 * max(1.0, abs(energy[0]))
 
 

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from parallel_lqr import NotStabilizableError, load_robot
+from parallel_lqr import NotStabilizableError, RobotDescriptionError, load_robot
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, stabilizability, tangent_linearization
-from parallel_lqr.preload import choose_holding_action, headroom_preload
+from parallel_lqr.preload import choose_holding_action, headroom_preload, holding_equilibrium
 from parallel_lqr.trajectory import Trajectory
 
 from .conftest import make_five_bar
@@ -25,25 +26,25 @@ def test_every_member_of_the_family_is_an_equilibrium(five_bar, variant):
     for robot in (five_bar, variant):
         q = robot.pose("upright")
         assert robot.singularity_measure(q) < 1e-6
-        eq = robot.dynamics.equilibrium(q)
+        eq = dynamics_of(robot).equilibrium(q)
         assert eq.family_dim == 1
         for s in np.linspace(-120, 120, 7):
-            assert robot.dynamics.equilibrium(q, preload=s).residual < 1e-9
+            assert dynamics_of(robot).equilibrium(q, preload=s).residual < 1e-9
 
 
 def test_minimum_norm_action_fails_the_pbh_test_and_a_preload_cures_it(variant):
     q = variant.pose("upright")
-    eq0 = variant.dynamics.equilibrium(q)
+    eq0 = dynamics_of(variant).equilibrium(q)
     report = stabilizability(*tangent_linearization(variant, eq0.x, eq0.u)[:2])
     assert not report.stabilizable and np.all(report.uncontrollable.real > 0)
     with pytest.raises(NotStabilizableError, match="preload"):
         FixedPointLQR(variant, eq0)
-    eq = variant.dynamics.equilibrium(q, preload=10.0)
+    eq = dynamics_of(variant).equilibrium(q, preload=10.0)
     assert stabilizability(*tangent_linearization(variant, eq.x, eq.u)[:2]).stabilizable
 
 
 def test_trajectory_lqr_refuses_a_held_unstabilizable_equilibrium(five_bar):
-    eq0 = five_bar.equilibrium("upright", preload=0.0)
+    eq0 = holding_equilibrium(five_bar, "upright", preload=0.0)
     with pytest.raises(NotStabilizableError, match="preload"):
         TrajectoryLQR(five_bar, Trajectory.constant(eq0.x, eq0.u, 0.2, 1e-2))
 
@@ -59,11 +60,28 @@ def test_default_choice_uses_half_the_effort_and_gives_a_stable_loop(variant):
     assert set(choice.candidates) == {eq.preload[0], -eq.preload[0]}
     assert choice.margin == max(choice.candidates.values()) > 0
     assert np.all(FixedPointLQR(variant, eq).result.poles.real < 0)
-    # robot.equilibrium uses the same choice when the YAML gives no preload
-    np.testing.assert_allclose(variant.equilibrium("upright").u, eq.u)
+    # holding_equilibrium uses the same choice when the YAML gives no preload
+    np.testing.assert_allclose(holding_equilibrium(variant, "upright").u, eq.u)
 
 
 def test_non_singular_pose_has_a_single_action(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     assert eq.unique and eq.preload.size == 0
-    np.testing.assert_allclose(five_bar.equilibrium("home", preload=5.0).u, eq.u)
+    np.testing.assert_allclose(holding_equilibrium(five_bar, "home", preload=5.0).u, eq.u)
+
+
+def test_the_default_choice_is_remembered_by_the_policy_not_by_the_robot(variant):
+    first = holding_equilibrium(variant, "upright")
+    assert holding_equilibrium(variant, "upright") is first  # chosen once per robot and pose
+    assert not hasattr(variant, "equilibrium")
+    assert not any("holding" in key or "preload" in key for key in vars(variant))
+
+
+def test_the_preload_needs_effort_limits_and_says_which_joints_lack_them(tmp_path):
+    path = make_five_bar(tmp_path, d=0.5, big=1.0, small=0.7, load=0.5)
+    urdf = path.with_name("fb.urdf")
+    urdf.write_text(urdf.read_text().replace('effort="150.0"', 'effort="0"'))
+    robot = load_robot(path)
+    eq = dynamics_of(robot).equilibrium(robot.pose("upright"))
+    with pytest.raises(RobotDescriptionError, match=r"actuated joint\(s\) q1 \(0\), q5 \(0\)"):
+        headroom_preload(robot, eq)

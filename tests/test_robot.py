@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from parallel_lqr import load_robot
-from parallel_lqr.tangent import null_space
+from parallel_lqr.linalg import null_space
 
 from .conftest import FIVE_BAR
 
@@ -148,3 +148,16 @@ def test_assemble_reports_the_iterations_of_the_projection(five_bar):
     np.testing.assert_array_equal(sol.q, five_bar.project_configuration(q))
     assert sol.iterations >= 2 and sol.residual < 1e-12
     assert five_bar.assemble(sol.q).iterations == 0  # already assembled
+
+
+def test_effort_limits_are_the_actuated_urdf_limits_in_the_order_of_u(five_bar):
+    np.testing.assert_array_equal(five_bar.effort_limits(), [150.0, 150.0])
+    assert five_bar.effort_limits().shape == (five_bar.nu,)
+
+
+def test_the_robot_holds_no_dynamics_or_policy_of_its_own(five_bar):
+    from parallel_lqr import dynamics_of
+
+    assert not hasattr(type(five_bar), "dynamics") and not hasattr(five_bar, "equilibrium")
+    assert dynamics_of(five_bar) is dynamics_of(five_bar)  # one per robot
+    assert dynamics_of(five_bar.scaled(2.0)) is not dynamics_of(five_bar)

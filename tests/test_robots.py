@@ -12,8 +12,11 @@ import pytest
 import scipy.linalg
 
 from parallel_lqr import load_robot
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
-from parallel_lqr.simulation import Disturbance, simulate
+from parallel_lqr.plant import PinocchioPlant
+from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.simulation import Disturbance, SimulationOptions, simulate
 from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
 
@@ -54,7 +57,7 @@ CASES = [
 
 @cache
 def robot(name):
-    return load_robot(ROOT / "robots" / name / f"{name}.yaml")
+    return load_robot(name)  # shipped robots, by name
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c.name)
@@ -76,18 +79,22 @@ def test_robot_derivatives_match_finite_differences_on_the_manifold(case):
     q = r.project_configuration(r.pose(case.pose) + 0.02 * rng.standard_normal(r.nq))
     basis_v = tangent_basis(r.velocity_jacobian(q))
     x = np.concatenate([q, basis_v @ rng.standard_normal(basis_v.shape[1])])
-    u = r.equilibrium(case.pose).u + rng.standard_normal(r.nu)
+    u = holding_equilibrium(r, case.pose).u + rng.standard_normal(r.nu)
     ext = {r.end_effector: rng.standard_normal(3)}
-    lin = r.dynamics.derivatives(x, u, ext)
+    lin = dynamics_of(r).derivatives(x, u, ext)
     basis = tangent_basis(r.state_constraint_jacobian(x))
-    assert relative_error(lin.g_x @ basis, fd4(lambda y: r.dynamics.g(y, u, ext), x, basis)) < 1e-6
-    assert relative_error(lin.g_u, fd4(lambda w: r.dynamics.g(x, w, ext), u, np.eye(r.nu))) < 1e-6
+    assert (
+        relative_error(lin.g_x @ basis, fd4(lambda y: dynamics_of(r).g(y, u, ext), x, basis)) < 1e-6
+    )
+    assert (
+        relative_error(lin.g_u, fd4(lambda w: dynamics_of(r).g(x, w, ext), u, np.eye(r.nu))) < 1e-6
+    )
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c.name)
 def test_robot_is_held_at_its_equilibrium_under_a_push(case):
     r = robot(case.name)
-    eq = r.equilibrium(case.pose)
+    eq = holding_equilibrium(r, case.pose)
     assert eq.residual < 1e-9
     ctrl = FixedPointLQR(r, eq, **dict(case.lqr))
     assert (
@@ -96,7 +103,9 @@ def test_robot_is_held_at_its_equilibrium_under_a_push(case):
         else np.all(ctrl.result.poles.real < 0)
     )
     push = Disturbance(0.1, 0.1, (case.push, 0.0, 0.0))
-    res = simulate(r, ctrl, eq.x, 0.2 + case.settle, disturbances=[push], effort_limit=True)
+    res = simulate(
+        r, ctrl, eq.x, 0.2 + case.settle, SimulationOptions(disturbances=[push], effort_limit=True)
+    )
     err = np.abs(res.states[:, : r.nq] - eq.x[: r.nq]).max(axis=1)
     assert err.max() > 1e-3  # the push did move it
     assert err[-1] < 1e-2
@@ -105,12 +114,17 @@ def test_robot_is_held_at_its_equilibrium_under_a_push(case):
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c.name)
 def test_robot_tracks_a_short_reference_from_a_perturbed_start(case):
     r = robot(case.name)
-    eq = r.equilibrium(case.pose)
+    eq = holding_equilibrium(r, case.pose)
     hold = FixedPointLQR(r, eq, rate=1000.0)
     amp = 0.05 * r.model.effortLimit[r.actuated_v]
     # a feasible reference: the held robot driven by an extra sinusoidal torque
     swing = simulate(
-        r, lambda x, t: hold(x, t) + amp * np.sin(2 * np.pi * t), eq.x, 1.0, rate=500, substeps=2
+        r,
+        lambda x, t: hold(x, t) + amp * np.sin(2 * np.pi * t),
+        eq.x,
+        1.0,
+        SimulationOptions(rate=500),
+        plant=PinocchioPlant(r, substeps=2),
     )
     ref = Trajectory(swing.times, swing.states, swing.actions)
     ctrl = TrajectoryLQR(r, ref, **dict(case.track))
@@ -129,7 +143,7 @@ def test_double_pendulum_tangent_lqr_equals_the_classical_lqr():
 
     r = robot("double_pendulum")
     assert r.constraint_rank == 0 and r.state_dim == 4
-    eq = r.equilibrium("upright")
+    eq = holding_equilibrium(r, "upright")
     assert eq.residual < 1e-9
     ctrl = FixedPointLQR(r, eq)
     q, v = eq.x[:2], eq.x[2:]

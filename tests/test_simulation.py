@@ -8,14 +8,23 @@ import pytest
 from parallel_lqr import SimulationDiverged
 from parallel_lqr.cases import HoldOptions, hold_pose
 from parallel_lqr.ct import ComputedTorque
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.lqr import FixedPointLQR
-from parallel_lqr.simulation import Disturbance, SimulationResult, paper_disturbances, simulate
+from parallel_lqr.plant import PinocchioPlant
+from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.simulation import (
+    Disturbance,
+    SimulationOptions,
+    SimulationResult,
+    paper_disturbances,
+    simulate,
+)
 
 
 def test_free_motion_keeps_energy_and_stays_on_the_manifold(five_bar):
     x0 = five_bar.state(five_bar.pose("home"))
-    res = simulate(five_bar, lambda x, t: np.zeros(2), x0, 2.0, rate=1000)
-    energy = np.array([five_bar.dynamics.energy(x) for x in res.states])
+    res = simulate(five_bar, lambda x, t: np.zeros(2), x0, 2.0, SimulationOptions(rate=1000))
+    energy = np.array([dynamics_of(five_bar).energy(x) for x in res.states])
     assert np.abs(energy - energy[0]).max() < 1e-4 * abs(energy[0])  # RK4 + projection at 1 ms
     assert res.residuals.max() < 1e-6  # drift of one step before projection
     assert max(np.linalg.norm(five_bar.state_constraint(x)) for x in res.states) < 1e-10
@@ -30,9 +39,11 @@ def test_paper_disturbances_follow_the_protocol():
 
 
 def test_forces_act_exactly_in_their_windows(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     push = Disturbance(0.05, 0.03, (-4.0, 0.0, 0.0))
-    res = simulate(five_bar, FixedPointLQR(five_bar, eq), eq.x, 0.12, disturbances=[push])
+    res = simulate(
+        five_bar, FixedPointLQR(five_bar, eq), eq.x, 0.12, SimulationOptions(disturbances=[push])
+    )
     active = res.forces[:, 0] != 0
     assert res.times[active][0] == pytest.approx(0.05)
     assert res.times[active][-1] == pytest.approx(0.079)
@@ -40,14 +51,13 @@ def test_forces_act_exactly_in_their_windows(five_bar):
 
 
 def test_saturation_clips_and_is_reported(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     res = simulate(
         five_bar,
         lambda x, t: eq.u + 500.0,
         eq.x,
         0.05,
-        effort_limit=True,
-        raise_on_divergence=False,
+        SimulationOptions(effort_limit=True, raise_on_divergence=False),
     )
     assert res.saturated
     assert np.abs(res.actions).max() <= 150.0
@@ -55,22 +65,28 @@ def test_saturation_clips_and_is_reported(five_bar):
 
 
 def test_divergence_stops_the_run_and_keeps_the_data(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     with pytest.raises(SimulationDiverged, match="diverged at t =") as info:
-        simulate(five_bar, lambda x, t: np.array([4000.0, -4000.0]), eq.x, 2.0, speed_limit=20.0)
+        simulate(
+            five_bar,
+            lambda x, t: np.array([4000.0, -4000.0]),
+            eq.x,
+            2.0,
+            SimulationOptions(speed_limit=20.0),
+        )
     partial = info.value.result
     assert partial.diverged_at is not None and 0 < partial.times[-1] < 2.0
     assert np.all(np.isfinite(partial.states))
 
 
 def test_record_round_trips_through_npz_and_csv(five_bar, tmp_path):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     res = simulate(
         five_bar,
         FixedPointLQR(five_bar, eq),
         eq.x,
         0.05,
-        disturbances=[Disturbance(0.0, 0.02, (1.0, 0, 0))],
+        SimulationOptions(disturbances=[Disturbance(0.0, 0.02, (1.0, 0, 0))]),
     )
     back = SimulationResult.load(res.save(tmp_path / "run.npz"))
     np.testing.assert_array_equal(back.states, res.states)
@@ -81,11 +97,20 @@ def test_record_round_trips_through_npz_and_csv(five_bar, tmp_path):
 
 
 def test_model_error_noise_and_delay_are_applied(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     ctrl = FixedPointLQR(five_bar, eq)
     heavy = five_bar.scaled(1.2)
-    assert heavy.dynamics.energy(eq.x) == pytest.approx(1.2 * five_bar.dynamics.energy(eq.x))
-    res = simulate(five_bar, ctrl, eq.x, 0.5, plant=heavy, noise=1e-3, delay=1)
+    assert dynamics_of(heavy).energy(eq.x) == pytest.approx(
+        1.2 * dynamics_of(five_bar).energy(eq.x)
+    )
+    res = simulate(
+        five_bar,
+        ctrl,
+        eq.x,
+        0.5,
+        SimulationOptions(noise=1e-3, delay=1),
+        plant=PinocchioPlant(heavy),
+    )
     # no integral action: a 20 % heavier plant sags by a bounded offset (about 0.1 rad)
     assert np.abs(res.states[-1, :4] - eq.x[:4]).max() < 0.2
     assert np.abs(res.commanded[1:] - res.commanded[:-1]).max() > 0  # noise reaches the law
@@ -102,7 +127,7 @@ def test_length_scaled_plant_keeps_the_pose_assembled_and_scales_the_geometry(fi
     )
     # potential energy at rest: m g y scales with length
     x = five_bar.state(q)
-    assert big.dynamics.energy(x) == pytest.approx(1.1 * five_bar.dynamics.energy(x))
+    assert dynamics_of(big).energy(x) == pytest.approx(1.1 * dynamics_of(five_bar).energy(x))
     _, report = hold_pose(five_bar, HoldOptions(duration=4.0, length_scale=1.05))
     assert report["diverged_at"] is None and report["offset"] > 0
 
@@ -118,7 +143,7 @@ def test_case_a_short_run_recovers_with_lqr_and_ct_torques_explode(five_bar):
 
 
 def test_computed_torque_holds_home_away_from_singularities(five_bar):
-    eq = five_bar.equilibrium("home")
+    eq = holding_equilibrium(five_bar, "home")
     x0 = eq.x.copy()
     x0[0] += 0.02
     res = simulate(five_bar, ComputedTorque(five_bar, eq.x), x0, 1.0)
@@ -126,10 +151,14 @@ def test_computed_torque_holds_home_away_from_singularities(five_bar):
 
 
 def test_default_preload_recovers_a_15n_push_at_upright(five_bar):
-    eq = five_bar.equilibrium("upright")
+    eq = holding_equilibrium(five_bar, "upright")
     assert eq.preload[0] > 50  # from the YAML: half the effort limit
     push = Disturbance(0.1, 0.2, (-15.0, 0.0, 0.0))
     res = simulate(
-        five_bar, FixedPointLQR(five_bar, eq), eq.x, 2.5, disturbances=[push], effort_limit=True
+        five_bar,
+        FixedPointLQR(five_bar, eq),
+        eq.x,
+        2.5,
+        SimulationOptions(disturbances=[push], effort_limit=True),
     )
     assert np.abs(res.states[-1, :4] - eq.x[:4]).max() < 1e-3

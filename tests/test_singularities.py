@@ -14,9 +14,7 @@ from parallel_lqr.cli import main
 from parallel_lqr.errors import DynamicsError, RobotDescriptionError
 from parallel_lqr.singularities import find_singular_poses, write_poses
 
-from .conftest import ROOT
-
-FIVE_BAR = ROOT / "robots/five_bar/five_bar.yaml"
+from .conftest import FIVE_BAR, ROOT
 
 
 def _distal_angle(q: np.ndarray) -> float:

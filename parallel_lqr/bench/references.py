@@ -8,8 +8,9 @@ import numpy as np
 
 from parallel_lqr.bench.harness import RATE
 from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import ParallelRobot
-from parallel_lqr.simulation import simulate
+from parallel_lqr.simulation import SimulationOptions, simulate
 from parallel_lqr.trajectory import Trajectory
 
 if TYPE_CHECKING:
@@ -48,7 +49,7 @@ def swing_reference(
     frequency:
         Swing frequency [Hz].
     """
-    eq = robot.equilibrium(pose)
+    eq = holding_equilibrium(robot, pose)
     hold = FixedPointLQR(robot, eq.x, eq.u, rate=RATE)
     if amplitude is None:
         amplitude = 0.25 * max(1.0, float(np.abs(eq.u).max()))
@@ -59,7 +60,7 @@ def swing_reference(
     def controller(x: np.ndarray, t: float) -> np.ndarray:
         return hold(x, t) + offset * np.sin(omega * t)
 
-    run = simulate(robot, controller, eq.x, duration, rate=RATE)
+    run = simulate(robot, controller, eq.x, duration, SimulationOptions(rate=RATE))
     meta = {"kind": "swing", "amplitude": amplitude, "frequency": frequency}
     return Trajectory(
         run.times, run.states, run.actions, robot.joint_names, robot.actuated_names, meta

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
 from parallel_lqr.bench.harness import RATE, TARGETS, BenchmarkError, Settings, blas_threads_limited
@@ -19,11 +18,12 @@ from parallel_lqr.bench.sections import (
     case,
 )
 from parallel_lqr.errors import ParallelLQRError
+from parallel_lqr.registry import robot_path
 from parallel_lqr.robot import load_robot
 
 __all__ = ["FIVE_BAR", "SECTIONS", "run_benchmarks"]
 
-FIVE_BAR = Path(__file__).resolve().parents[2] / "robots" / "five_bar" / "five_bar.yaml"
+FIVE_BAR = robot_path("five_bar")
 """The paper's five-bar, benchmarked when no robot is given."""
 
 SECTIONS = ("control_law", "linearisation", "synthesis", "simulation", "kinematics", "scaling")

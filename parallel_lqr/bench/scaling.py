@@ -17,6 +17,7 @@ from parallel_lqr.bench.chain import five_bar_chain
 from parallel_lqr.bench.harness import RATE, Settings, measure, stats, time_once
 from parallel_lqr.bench.references import law_samples
 from parallel_lqr.ct import ComputedTorque
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.lqr import (
     FixedPointLQR,
     TrajectoryLQR,
@@ -69,7 +70,7 @@ def _scaling_cases(
     robot: ParallelRobot, settings: Settings, seed: int
 ) -> tuple[dict[str, Callable[[], object]], dict[str, int], Callable[[], object]]:
     """The timed calls at one size: per-call cases, their batch sizes, and the Riccati pass."""
-    eq = robot.dynamics.equilibrium(robot.pose("home"))
+    eq = dynamics_of(robot).equilibrium(robot.pose("home"))
     x, u = eq.x, eq.u
     fixed = FixedPointLQR(robot, eq.x, eq.u)
     res = fixed.result
@@ -87,10 +88,10 @@ def _scaling_cases(
         return run
 
     cases: dict[str, Callable[[], object]] = {
-        "derivatives": lambda: robot.dynamics.derivatives(x, u),
+        "derivatives": lambda: dynamics_of(robot).derivatives(x, u),
         "basis_per_knot": lambda: continuous_basis(robot, basis_ref),
         "care": lambda: scipy.linalg.solve_continuous_are(res.A, res.B, res.Q, res.R),
-        "g": lambda: robot.dynamics.g(x, u),
+        "g": lambda: dynamics_of(robot).g(x, u),
         "trajectory_lqr_law": laws(lqr),
         "fixed_point_lqr_law": laws(fixed),
         "computed_torque_law": laws(ct),

@@ -27,12 +27,13 @@ from parallel_lqr.bench.baselines import (
 from parallel_lqr.bench.harness import RATE, Settings, measure, ratio, stats, target
 from parallel_lqr.bench.references import law_samples, random_states, swing_reference
 from parallel_lqr.ct import ComputedTorque
-from parallel_lqr.dynamics import Equilibrium
+from parallel_lqr.dynamics import Equilibrium, dynamics_of
 from parallel_lqr.errors import ParallelLQRError
-from parallel_lqr.integration import rk4_step
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.plant import PinocchioPlant
+from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import KinematicsSolution, ParallelRobot
-from parallel_lqr.simulation import simulate
+from parallel_lqr.simulation import SimulationOptions, simulate
 from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
 
@@ -62,7 +63,7 @@ class Case:
 
 
 def case(robot: ParallelRobot, settings: Settings) -> Case:
-    eq = robot.equilibrium(robot.default_pose_name())
+    eq = holding_equilibrium(robot)
     hold = Trajectory.constant(eq.x, eq.u, settings.reference_duration, 1.0 / RATE)
     try:
         swing, error = swing_reference(robot, settings.reference_duration), None
@@ -118,7 +119,7 @@ def bench_control_law(case: Case, settings: Settings) -> dict[str, Any]:
 
 def bench_linearisation(case: Case, settings: Settings) -> dict[str, Any]:
     robot = case.robot
-    dyn = robot.dynamics
+    dyn = dynamics_of(robot)
     states = random_states(robot, case.equilibrium, settings.derivative_states)
     worst = {"g_x": 0.0, "g_u": 0.0, "g_x_tangent": 0.0}
     for x, u in states:
@@ -222,7 +223,7 @@ def bench_synthesis(case: Case, settings: Settings) -> dict[str, Any]:
 
 def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]:
     pose = "upright" if "upright" in robot.pose_names else robot.default_pose_name()
-    eq = robot.equilibrium(pose)
+    eq = holding_equilibrium(robot, pose)
     controller = FixedPointLQR(robot, eq.x, eq.u, rate=RATE)  # designed for the 1 kHz hold
     rng = np.random.default_rng(2)
     x0 = robot.project_state(
@@ -235,7 +236,7 @@ def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]
     for _ in range(settings.repeats):
         gc.collect()
         start = time.perf_counter()
-        run = simulate(robot, controller, x0, duration, rate=RATE)
+        run = simulate(robot, controller, x0, duration, SimulationOptions(rate=RATE))
         elapsed.append(time.perf_counter() - start)
         drift = max(drift, float(run.residuals.max()))
         projections = int(getattr(run, "projections", steps))
@@ -243,17 +244,14 @@ def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]
     rtf = duration / elapsed_arr
 
     # where one step's time goes: the same calls, timed alone at the start state
-    dyn = robot.dynamics
+    dyn = dynamics_of(robot)
     u = controller(x0, 0.0)
     h = 1.0 / RATE
-
-    def field(_t: float, x: np.ndarray) -> np.ndarray:
-        return dyn.g(x, u)
-
-    x1 = rk4_step(field, 0.0, x0, h)
+    plant = PinocchioPlant(robot)
+    x1 = plant.integrate(x0, u, {}, h)
     parts = measure(
         {
-            "rk4_step (4 g)": lambda: rk4_step(field, 0.0, x0, h),
+            "rk4_step (4 g)": lambda: plant.integrate(x0, u, {}, h),
             "g": lambda: dyn.g(x0, u),
             "project_state": lambda: robot.project_state(x1),
             "drift_check": lambda: np.linalg.norm(robot.state_constraint(x1)),

@@ -6,7 +6,7 @@ and writes a header and a source that need nothing beyond ``<math.h>``::
 
     from parallel_lqr.export import export_c, load_compiled
 
-    export_c(FixedPointLQR(robot, robot.equilibrium("upright")), "out/")
+    export_c(FixedPointLQR(robot, holding_equilibrium(robot, "upright")), "out/")
     law = load_compiled("out/")      # built with cc -std=c99 -O2 -Wall -Werror
     u = law(x, t)                    # the same u as the Python law, to a few ulps
 

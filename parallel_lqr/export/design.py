@@ -8,13 +8,14 @@ from typing import Any
 
 import numpy as np
 
-from parallel_lqr import __version__
 from parallel_lqr.errors import ControllerError
 from parallel_lqr.export.build import CExport, write_c
 from parallel_lqr.export.law import exported_law
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, Weight
+from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import ParallelRobot
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.version import __version__
 
 
 def _weights_text(robot: ParallelRobot, k_q: Any, k_v: Any, k_u: Any) -> str:
@@ -94,7 +95,7 @@ def export_robot(
         summary.update(law="trajectory", knots=int(trajectory.times.size))
     else:
         name = pose or ("upright" if "upright" in robot.pose_names else robot.default_pose_name())
-        eq = robot.equilibrium(name)
+        eq = holding_equilibrium(robot, name)
         controller = FixedPointLQR(robot, eq, k_q=k_q, k_v=k_v, k_u=k_u, rate=rate)
         u0 = ", ".join(f"{v:.6g}" for v in eq.u)
         preload = ", ".join(f"{v:.6g}" for v in np.atleast_1d(eq.preload))

@@ -24,6 +24,7 @@ from parallel_lqr.errors import ExportError
 from parallel_lqr.export.build import CompiledLaw, compile_c, load_compiled, read_header, write_c
 from parallel_lqr.export.law import exported_law
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.preload import holding_equilibrium
 
 _TIMING_MAIN = r"""/* Timing loop for {p}_control: n samples (t, x), r timed passes over them. */
 #define _POSIX_C_SOURCE 199309L
@@ -161,7 +162,7 @@ def export_benchmark(
     rng = np.random.default_rng(seed)
     n = 256 if quick else 4096
     pose = "upright" if "upright" in robot.pose_names else robot.default_pose_name()
-    fixed = FixedPointLQR(robot, robot.equilibrium(pose))
+    fixed = FixedPointLQR(robot, holding_equilibrium(robot, pose))
     tracking = TrajectoryLQR(robot, reference)
     out: dict[str, Any] = {}
     for name, ctrl, target in (("fixed_point", fixed, 50.0), ("trajectory", tracking, 200.0)):

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import AssemblyError, DynamicsError, TrajectoryError
 from parallel_lqr.integration import rk4_step
 
@@ -219,7 +220,7 @@ def _rollout(
     nx, nq = robot.nx, robot.nq
     states = np.empty((n + 1, nx))
     signs = np.empty(n + 1)
-    dyn = robot.dynamics
+    dyn = dynamics_of(robot)
     x = np.asarray(x_start, dtype=float)
     states[0], signs[0] = x, robot.singularity_sign(x[:nq])
     sens = None if du_dp is None else np.zeros((n + 1, nx, du_dp.shape[2]))

@@ -430,7 +430,7 @@ def actuator_bound(robot: ParallelRobot, bound: float | np.ndarray | None) -> np
         When a bound is not positive and finite.
     """
     if bound is None:
-        limit = np.asarray(robot.model.effortLimit, dtype=float)[robot.actuated_v]
+        limit = robot.effort_limits()
     else:
         limit = np.broadcast_to(np.asarray(bound, dtype=float), (robot.nu,)).copy()
     if not np.all(np.isfinite(limit)) or np.any(limit <= 0):

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import TrajectoryError
 from parallel_lqr.planning.goals import FrameGoal, JointRange, ModeVisit
 from parallel_lqr.planning.kinematics import lowest_configuration
@@ -92,7 +93,7 @@ def throw_task(robot: ParallelRobot, *, seed: int = 0) -> ShootingProblem:
         guess=robot.configuration({"q1": -1.5, "q2": 0.4, "q5": -1.64, "q4": -0.4}),
         bounds={"q2": (bend, np.pi - bend), "q4": (-np.pi + bend, -bend)},
     )
-    hold = robot.dynamics.equilibrium(q_start).u
+    hold = dynamics_of(robot).equilibrium(q_start).u
     spread = np.asarray(THROW_SPREAD)
     sign = np.ones(robot.nu)
     sign[list(robot.actuated_names).index("q5")] = -1.0

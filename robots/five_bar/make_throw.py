@@ -21,6 +21,7 @@ import yaml
 
 import parallel_lqr
 from parallel_lqr import planning
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.integration import rk4_step
 from parallel_lqr.trajectory import Trajectory
 
@@ -132,7 +133,7 @@ def track(robot, reference: Trajectory, scale: float, seed: int = 1) -> dict:
     basis = tangent_basis(robot.state_constraint_jacobian(x))
     dx = basis @ rng.standard_normal(basis.shape[1])
     x = robot.project_state(x + scale * dx / np.linalg.norm(dx))
-    g, dt, nq = robot.dynamics.g, 1e-3, robot.nq
+    g, dt, nq = dynamics_of(robot).g, 1e-3, robot.nq
     errors = [np.abs(x[:nq] - reference.states[0, :nq]).max()]
     peak = 0.0
 

@@ -1,0 +1,66 @@
+"""Shared numerical linear algebra: one rank decision, null spaces, minimum-norm solves.
+
+Every rank decision of the package (independent loop-closure rows, the
+tangent space of the state manifold, the family of holding actions) uses the
+same rule: a singular value counts as zero when it is at most
+``RANK_TOL * max(1, sigma_max)``.  The ``max(1, .)`` keeps the tolerance
+absolute for small matrices, so vanishing rows (the identically zero rows of
+a planar mechanism closed by 3D points) do not count whatever their scale.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg.lapack import dposv as _posv
+
+RANK_TOL = 1e-8
+"""Relative tolerance on singular values for every numerical rank decision."""
+
+
+def numerical_rank(singular_values: np.ndarray, rtol: float = RANK_TOL) -> int:
+    """Number of singular values above ``rtol * max(1, sigma_max)``.
+
+    Parameters
+    ----------
+    singular_values:
+        Singular values in descending order (as ``numpy.linalg.svd`` returns
+        them); the callers already have them from the SVD they need anyway.
+    rtol:
+        Relative tolerance.
+    """
+    sv = np.asarray(singular_values, dtype=float)
+    if sv.size == 0:
+        return 0
+    return int(np.sum(sv > rtol * max(1.0, float(sv[0]))))
+
+
+def null_space(a: np.ndarray, *, rtol: float = RANK_TOL) -> np.ndarray:
+    """Orthonormal basis (n x k) of the null space of ``a`` (m x n), from its SVD.
+
+    Singular values at or below ``rtol * max(1, sigma_max)`` count as zero
+    (:func:`numerical_rank`), so redundant or vanishing rows do not shrink the
+    space.  A matrix without rows has the whole space as null space.
+    """
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    if a.shape[0] == 0:
+        return np.eye(a.shape[1])
+    _, sv, vt = np.linalg.svd(a)
+    return vt[numerical_rank(sv, rtol) :].T.copy()
+
+
+def min_norm_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Minimum-norm solution of ``a x = b``: ``a^T (a a^T)^-1 b``.
+
+    A Cholesky solve of the Gram matrix when ``a`` has full row rank and is
+    well conditioned (cond(a) below about ``1 / RANK_TOL``), least squares
+    (``numpy.linalg.lstsq``, also minimum norm) otherwise, e.g. at a forward
+    singularity where the rows of ``a`` lose rank.
+    """
+    if a.shape[0] == 0:
+        return np.zeros(a.shape[1])
+    gram = a @ a.T
+    chol, y, info = _posv(gram, b, lower=0)
+    diag = np.abs(np.diag(chol))
+    if info != 0 or diag.min() < RANK_TOL * diag.max():
+        return np.linalg.lstsq(a, b, rcond=None)[0]
+    return a.T @ y

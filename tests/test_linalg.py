@@ -1,0 +1,45 @@
+"""The shared numerics: one rank rule, null spaces, minimum-norm solves."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from parallel_lqr.linalg import RANK_TOL, min_norm_solve, null_space, numerical_rank
+
+
+def test_rank_counts_singular_values_above_the_relative_tolerance():
+    assert numerical_rank(np.array([10.0, 1.0, 0.5 * RANK_TOL * 10.0])) == 2
+    assert numerical_rank(np.array([10.0, 1.0, 2.0 * RANK_TOL * 10.0])) == 3
+    assert numerical_rank(np.array([])) == 0
+
+
+def test_rank_tolerance_stays_absolute_for_small_matrices():
+    # max(1, sigma_max): tiny rows (a planar closure's zero rows, scaled) do not count
+    assert numerical_rank(np.array([1e-3, 1e-9])) == 1
+
+
+def test_null_space_is_orthonormal_and_annihilated():
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((3, 7))
+    a = np.vstack([a, a[0] + a[1], np.zeros(7)])  # a redundant row and a zero row
+    n = null_space(a)
+    assert n.shape == (7, 4)
+    np.testing.assert_allclose(n.T @ n, np.eye(4), atol=1e-12)
+    np.testing.assert_allclose(a @ n, 0.0, atol=1e-12)
+
+
+def test_null_space_of_no_rows_is_the_whole_space():
+    np.testing.assert_array_equal(null_space(np.zeros((0, 3))), np.eye(3))
+
+
+def test_min_norm_solve_matches_the_pseudo_inverse_regular_and_rank_deficient():
+    rng = np.random.default_rng(1)
+    a = rng.standard_normal((2, 5))
+    b = rng.standard_normal(2)
+    np.testing.assert_allclose(min_norm_solve(a, b), np.linalg.pinv(a) @ b, atol=1e-12)
+    singular = np.vstack([a[0], 2.0 * a[0]])
+    rhs = singular @ rng.standard_normal(5)
+    np.testing.assert_allclose(
+        min_norm_solve(singular, rhs), np.linalg.pinv(singular) @ rhs, atol=1e-10
+    )
+    assert min_norm_solve(np.zeros((0, 4)), np.zeros(0)).shape == (4,)
