@@ -1,4 +1,5 @@
-"""Helpers shared by the test modules: headless Chromium and listening sockets.
+"""Helpers shared by the test modules: states and finite differences on the manifold,
+headless Chromium, and listening sockets.
 
 Fixtures live in conftest.py (``browser`` among them); these are plain functions and
 constants, imported where needed.
@@ -11,6 +12,33 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from parallel_lqr.linalg import null_space
+
+
+def random_state(robot, rng, spread=0.05):
+    """A random state on the manifold near the first pose: q projected, v in the null
+    space of the velocity Jacobian."""
+    q = robot.project_configuration(robot.pose() + spread * rng.standard_normal(robot.nq))
+    v = null_space(robot.velocity_jacobian(q)) @ rng.standard_normal(
+        robot.nv - robot.constraint_rank
+    )
+    return np.concatenate([q, v])
+
+
+def fd4(f, x, directions, h=1e-3):
+    """Fourth-order central differences of f along the given directions (columns)."""
+    return np.column_stack(
+        [
+            (-f(x + 2 * h * d) + 8 * f(x + h * d) - 8 * f(x - h * d) + f(x - 2 * h * d)) / (12 * h)
+            for d in directions.T
+        ]
+    )
+
+
+def relative_error(a, b):
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
+
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")

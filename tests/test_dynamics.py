@@ -10,21 +10,7 @@ from parallel_lqr.dynamics import ConstrainedDynamics, dynamics_of
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.tangent import tangent_basis
 
-from .test_robot import random_state
-
-
-def fd4(f, x, directions, h=1e-3):
-    """Fourth-order central differences of f along the given directions (columns)."""
-    return np.column_stack(
-        [
-            (-f(x + 2 * h * d) + 8 * f(x + h * d) - 8 * f(x - h * d) + f(x - 2 * h * d)) / (12 * h)
-            for d in directions.T
-        ]
-    )
-
-
-def relative_error(a, b):
-    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
+from .helpers import fd4, random_state, relative_error
 
 
 def robots(five_bar, spatial_robot):

@@ -6,17 +6,9 @@ import numpy as np
 import pytest
 
 from parallel_lqr import load_robot
-from parallel_lqr.linalg import null_space
 
 from .conftest import FIVE_BAR
-
-
-def random_state(robot, rng, spread=0.05):
-    q = robot.project_configuration(robot.pose() + spread * rng.standard_normal(robot.nq))
-    v = null_space(robot.velocity_jacobian(q)) @ rng.standard_normal(
-        robot.nv - robot.constraint_rank
-    )
-    return np.concatenate([q, v])
+from .helpers import random_state
 
 
 def central(f, x, h=1e-6):

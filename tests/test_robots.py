@@ -21,7 +21,7 @@ from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
 
 from .conftest import ROOT
-from .test_dynamics import fd4, relative_error
+from .helpers import fd4, relative_error
 
 
 @dataclass(frozen=True)
