@@ -4,6 +4,7 @@ site_description: Singularity-robust tangent-space LQR control of parallel robot
 strict: true
 hooks:
   - docs/hooks/sphinx_roles.py
+  - docs/hooks/architecture.py
 exclude_docs: |
   hooks/
 validation:
@@ -73,6 +74,7 @@ nav:
   - Description format: description-format.md
   - Commands: commands.md
   - Theory: theory.md
+  - Architecture: architecture.md
   - Benchmarks: benchmarks.md
   - Results: results.md
   - API reference:
