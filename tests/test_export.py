@@ -87,7 +87,8 @@ def tracking_c(tracking, tmp_path_factory):
 def _trajectory_scale(law: TrajectoryLQR, x: np.ndarray, t: float) -> np.ndarray:
     k, w = law.reference.locate(t)
     x0, u0 = law.reference.at(t)
-    gain = law._gains[k] + w * law._dg[k]
+    g = law.result.G
+    gain = g[k] + w * (g[k + 1] - g[k])
     return np.abs(u0) + np.abs(gain) @ np.abs(x - x0)
 
 
@@ -236,7 +237,7 @@ def test_numbers_are_written_exactly(tracking, tmp_path):
     source = export_c(tracking, tmp_path).source.read_text()
     block = source.split("plqr_gains[")[1].split("};")[0]
     numbers = np.array(re.findall(r"-?\d+\.\d*(?:e[-+]?\d+)?|-?\d+e[-+]?\d+", block.split("=")[1]))
-    assert np.array_equal(numbers.astype(float), tracking._gains.ravel())
+    assert np.array_equal(numbers.astype(float), tracking.result.G.ravel())
 
 
 def test_prefix_renames_every_c_symbol(fixed, tmp_path):

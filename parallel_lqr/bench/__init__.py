@@ -1,6 +1,6 @@
 """Benchmarks: what the controllers, the linearisation, the synthesis and the simulator cost.
 
-:func:`run_benchmarks` measures six things, each in one run, and returns one
+:func:`run_benchmarks` measures seven things, each in one run, and returns one
 JSON-ready dictionary; :func:`format_report` turns it into text and
 :func:`plot_scaling` draws the scaling study.
 
@@ -23,6 +23,9 @@ JSON-ready dictionary; :func:`format_report` turns it into text and
    and against Pinocchio's proximal iteration: time, iterations, agreement.
 6. **Scaling**: a generated family of stacked five-bars
    (:func:`five_bar_chain`), nq = 4 k, with the growth exponent of each cost.
+7. **C export**: the fixed-point and trajectory laws exported to C99, timed by a
+   compiled C loop, and the cost of calling them from Python through cffi
+   (:mod:`~parallel_lqr.bench.c_export`).
 
 Modules: :mod:`~parallel_lqr.bench.harness` (timing rounds, statistics,
 targets), :mod:`~parallel_lqr.bench.machine`, :mod:`~parallel_lqr.bench.references`

@@ -50,6 +50,8 @@ TARGETS: dict[str, tuple[str, float]] = {
     "synthesis_time": ("<=", 0.4),  # TrajectoryLQR on 5 s at 1 kHz, five-bar [s]
     "real_time_factor": (">=", 40.0),  # closed-loop five-bar simulation
     "g_ratio": ("<=", 1.5),  # g / Pinocchio's constraintDynamics, per call
+    "c_fixed_point_time": ("<=", 50e-9),  # exported C fixed-point law per call [s] (issue 21)
+    "c_trajectory_time": ("<=", 200e-9),  # exported C trajectory law, 3401 knots [s] (issue 21)
 }
 """The performance targets: (comparison, threshold), the goals of issue 20."""
 

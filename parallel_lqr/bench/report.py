@@ -56,7 +56,7 @@ def _summary(results: Mapping[str, Any]) -> list[str]:
     """Every target of every robot, one line each, with the verdict."""
     lines = []
     for r in results["robots"]:
-        for section in ("control_law", "linearisation", "synthesis", "simulation", "kinematics"):
+        for section in _SECTION_FORMATTERS:
             for line in _fmt_targets(r.get(section, {}).get("targets", [])):
                 lines.append(f"  {r['robot']}: {line.strip()}")
     if not lines:
@@ -89,6 +89,7 @@ def format_report(results: Mapping[str, Any]) -> str:
             ("synthesis", "3. Gain synthesis (TrajectoryLQR)"),
             ("simulation", "4. Closed-loop simulation"),
             ("kinematics", "5. Kinematics, per call"),
+            ("c_export", "7. Control law exported to C, per call"),
         ):
             if section not in r:
                 continue
@@ -214,12 +215,24 @@ def _format_kinematics(sec: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _format_c_export(sec: Mapping[str, Any]) -> list[str]:
+    lines = [f"  trajectory law on the {sec['reference']} reference, {sec['knots']} knots"]
+    for law, title in (("fixed_point", "fixed point"), ("trajectory", "trajectory ")):
+        t = sec["timings"][law]
+        lines.append(
+            f"  {title}  C {_fmt_t(t['c'])}; from Python: cffi call {_fmt_t(t['cffi_call'])}, "
+            f"CompiledLaw {_fmt_t(t['compiled_law_call'])}"
+        )
+    return lines
+
+
 _SECTION_FORMATTERS: dict[str, Callable[[Mapping[str, Any]], list[str]]] = {
     "control_law": _format_law,
     "linearisation": _format_lin,
     "synthesis": _format_synthesis,
     "simulation": _format_simulation,
     "kinematics": _format_kinematics,
+    "c_export": _format_c_export,
 }
 
 

@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from parallel_lqr.bench.c_export import bench_c_export
 from parallel_lqr.bench.harness import RATE, TARGETS, BenchmarkError, Settings, blas_threads_limited
 from parallel_lqr.bench.machine import machine_info
 from parallel_lqr.bench.scaling import bench_scaling
@@ -26,7 +27,15 @@ __all__ = ["FIVE_BAR", "SECTIONS", "run_benchmarks"]
 FIVE_BAR = robot_path("five_bar")
 """The paper's five-bar, benchmarked when no robot is given."""
 
-SECTIONS = ("control_law", "linearisation", "synthesis", "simulation", "kinematics", "scaling")
+SECTIONS = (
+    "control_law",
+    "linearisation",
+    "synthesis",
+    "simulation",
+    "kinematics",
+    "c_export",
+    "scaling",
+)
 """The sections, in the order they run."""
 
 
@@ -54,7 +63,7 @@ def run_benchmarks(
         the scaling family up to k = 3: well under a minute, for CI.
     sections:
         Subset of ``("control_law", "linearisation", "synthesis",
-        "simulation", "kinematics", "scaling")``; default all.
+        "simulation", "kinematics", "c_export", "scaling")``; default all.
     blas_threads:
         Threads of the BLAS libraries during the run (with ``threadpoolctl``):
         1 by default, since every matrix here is small and a multi-threaded
@@ -136,6 +145,7 @@ def _run_all(
             "synthesis": lambda: bench_synthesis(shared, settings),
             "simulation": lambda: bench_simulation(robot, settings),
             "kinematics": lambda: bench_kinematics(robot, settings),
+            "c_export": lambda: bench_c_export(shared, settings),
         }
         for name in per_robot:
             say(f"{robot.name}: {name}")

@@ -197,9 +197,9 @@ def exported_law(
         res = controller.result
         return ExportedLaw(
             kind="fixed_point",
-            x0=np.array(controller._x0, dtype=float),
-            u0=np.array(controller._u0, dtype=float),
-            gain=np.array(controller._g, dtype=float),
+            x0=np.array(res.x0, dtype=float),
+            u0=np.array(res.u0, dtype=float),
+            gain=np.array(res.G, dtype=float),
             rate=None if res.dt is None else 1.0 / res.dt,
             **common,
         )
@@ -211,14 +211,15 @@ def exported_law(
                 "joints is not generated yet)"
             )
         ref = controller.reference
+        # the Python law's own choice between one division and a search
+        uniform = getattr(controller, "_uniform", None)
         return ExportedLaw(
             kind="trajectory",
             times=np.array(ref.times, dtype=float),
             states=np.array(ref.states, dtype=float),
             actions=np.array(ref.actions, dtype=float),
-            gains=np.array(controller._gains, dtype=float),
-            # the Python law's own choice between one division and a search
-            uniform=bool(ref._uniform),  # type: ignore[attr-defined]
+            gains=np.array(controller.result.G, dtype=float),
+            uniform=bool(ref._uniform if uniform is None else uniform),  # type: ignore[attr-defined]
             **common,
         )
     raise ExportError(
