@@ -73,6 +73,7 @@ nav:
   - Define a new robot: guide-new-robot.md
   - Description format: description-format.md
   - Commands: commands.md
+  - The law in C: export.md
   - Theory: theory.md
   - Architecture: architecture.md
   - Benchmarks: benchmarks.md
@@ -104,3 +105,4 @@ nav:
       - parallel_lqr.errors: api/errors.md
       - parallel_lqr.demo: api/demo.md
       - parallel_lqr.bench: api/bench.md
+      - parallel_lqr.export: api/export.md
