@@ -31,7 +31,7 @@ from parallel_lqr.export import (
     joint_segments,
     load_compiled,
 )
-from parallel_lqr.export.codegen import difference_code
+from parallel_lqr.export.codegen import difference_code, interpolate_code
 from parallel_lqr.export.design import export_robot
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
 from parallel_lqr.preload import holding_equilibrium
@@ -331,50 +331,106 @@ static void lie_difference(const double *x, const double *x0, double *dx)
     int i;
 %(body)s
 }
+static void lie_interpolate(const double *a, const double *b, double w, double *x0)
+{
+    int i;
+%(interpolate)s
+}
 int main(void)
 {
-    double x[%(nx)d], x0[%(nx)d], dx[%(ndx)d];
+    double x[%(nx)d], x0[%(nx)d], xi[%(nx)d], dx[%(ndx)d], w;
     int i;
-    while (fread(x0, sizeof x0, 1, stdin) == 1 && fread(x, sizeof x, 1, stdin) == 1) {
+    while (fread(x0, sizeof x0, 1, stdin) == 1 && fread(x, sizeof x, 1, stdin) == 1
+           && fread(&w, sizeof w, 1, stdin) == 1) {
         lie_difference(x, x0, dx);
         for (i = 0; i < %(ndx)d; ++i) printf("%%.17g\n", dx[i]);
+        lie_interpolate(x0, x, w, xi);
+        for (i = 0; i < %(nx)d; ++i) printf("%%.17g\n", xi[i]);
     }
     return 0;
 }
 """
 
 
-def test_c_difference_equals_pinocchio_difference_on_lie_group_joints(tmp_path):
-    from parallel_lqr.export.codegen import _QUAT, _SO2
+def test_c_difference_and_interpolation_equal_pinocchio_on_lie_group_joints(tmp_path):
+    from parallel_lqr.export.codegen import _QUAT, _QUAT_INTERPOLATE, _SO2, _SO2_INTERPOLATE
 
     model = _lie_model()
     segments = joint_segments(model)
     assert {s.kind for s in segments} == {"vector", "spherical", "so2"}
-    body = difference_code(segments, model.nq, model.nv, "lie")
+    helpers = (_SO2 + _SO2_INTERPOLATE + _QUAT + _QUAT_INTERPOLATE).format(p="lie")
     source = _DIFF_MAIN % {
-        "helpers": _SO2.format(p="lie") + _QUAT.format(p="lie"),
-        "body": body,
+        "helpers": helpers,
+        "body": difference_code(segments, model.nq, model.nv, "lie"),
+        "interpolate": interpolate_code(segments, model.nq, model.nv, "lie"),
         "nx": model.nq + model.nv,
         "ndx": 2 * model.nv,
     }
     (tmp_path / "diff.c").write_text(source)
     exe = compile_c([tmp_path / "diff.c"], tmp_path / "diff", shared=False)
     rng = np.random.default_rng(5)
-    pairs, expected = [], []
+    pairs, expected, interpolated = [], [], []
     for i in range(2000):
         q0 = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
         # near q0 (small differences), anywhere, and near half a turn of the quaternions
         step = [1e-6, 0.3, 3.0][i % 3] * rng.standard_normal(model.nv)
         q = pin.integrate(model, q0, step)
         v0, v = rng.standard_normal(model.nv), rng.standard_normal(model.nv)
-        pairs += [np.concatenate([q0, v0]), np.concatenate([q, v])]
+        w = rng.uniform()
+        pairs += [np.concatenate([q0, v0]), np.concatenate([q, v]), [w]]
         expected.append(np.concatenate([pin.difference(model, q0, q), v - v0]))
+        interpolated.append(np.concatenate([pin.interpolate(model, q0, q, w), v0 + w * (v - v0)]))
     proc = subprocess.run(
         [str(exe)], input=np.concatenate(pairs).tobytes(), capture_output=True, check=True
     )
     got = np.array(proc.stdout.split(), dtype=float).reshape(len(expected), -1)
-    expected = np.array(expected)
-    assert np.abs(got - expected).max() <= RTOL * max(1.0, np.abs(expected).max())
+    n = 2 * model.nv
+    expected, interpolated = np.array(expected), np.array(interpolated)
+    assert np.abs(got[:, :n] - expected).max() <= RTOL * max(1.0, np.abs(expected).max())
+    # interpolated configurations compared as rotations (a quaternion and its opposite agree)
+    for x_c, x_py in zip(got[:, n:], interpolated, strict=True):
+        gap = pin.difference(model, x_py[: model.nq], x_c[: model.nq])
+        assert np.abs(gap).max() <= RTOL
+        assert np.abs(x_c[model.nq :] - x_py[model.nq :]).max() <= RTOL * max(
+            1.0, np.abs(x_py).max()
+        )
+
+
+@pytest.fixture(scope="module")
+def coupled():
+    """The RSSR linkage with two ball joints (tests/data/rssr, issue 14)."""
+    return load_robot(ROOT / "tests" / "data" / "rssr" / "rssr_coupled.yaml")
+
+
+def test_laws_on_a_ball_joint_robot_equal_python_in_c(coupled, tmp_path):
+    eq = coupled.equilibrium("rest")
+    fixed = FixedPointLQR(coupled, eq)
+    export_c(fixed, tmp_path / "fixed")
+    assert "quaternion_difference" in (tmp_path / "fixed" / "plqr_law.c").read_text()
+    c_fixed = load_compiled(tmp_path / "fixed")
+    rng = np.random.default_rng(6)
+    for _ in range(500):
+        dx = 0.05 * rng.standard_normal(coupled.ndx)
+        x = coupled.state_integrate(eq.x, dx)
+        d = coupled.state_difference(eq.x, x)
+        scale = np.abs(eq.u) + np.abs(fixed.result.G) @ np.abs(d)
+        assert_same_action(c_fixed(x), fixed(x), scale)
+    # a moving reference: the held robot driven by an extra sinusoidal torque
+    swing = simulate(coupled, lambda x, t: fixed(x, t) + 0.05 * np.sin(4 * np.pi * t), eq.x, 0.5)
+    ref = Trajectory(swing.times, swing.states, swing.actions)
+    tracking = TrajectoryLQR(coupled, ref)
+    export_c(tracking, tmp_path / "tracking")
+    assert "quaternion_interpolate" in (tmp_path / "tracking" / "plqr_law.c").read_text()
+    c_tracking = load_compiled(tmp_path / "tracking")
+    g = tracking.result.G
+    for t in np.concatenate([ref.times[::10], rng.uniform(-0.01, 0.51, 500)]):
+        k, w = ref.locate(t)
+        x_ref = coupled.state_interpolate(ref.states[k], ref.states[k + 1], w)
+        x = coupled.state_integrate(x_ref, 0.02 * rng.standard_normal(coupled.ndx))
+        gain = g[k] + w * (g[k + 1] - g[k])
+        u0 = ref.actions[k] + w * (ref.actions[k + 1] - ref.actions[k])
+        scale = np.abs(u0) + np.abs(gain) @ np.abs(coupled.state_difference(x_ref, x))
+        assert_same_action(c_tracking(x, t), tracking(x, t), scale)
 
 
 def test_joint_types_without_c_difference_are_refused():

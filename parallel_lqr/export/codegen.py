@@ -126,11 +126,46 @@ def difference_code(segments: Iterable[JointSegment], nq: int, nv: int, p: str) 
     return "\n".join(lines)
 
 
+def interpolate_code(segments: Iterable[JointSegment], nq: int, nv: int, p: str) -> str:
+    """Body of ``static void {p}_interpolate(a, b, w, x0)``: the state a fraction w of the
+    way from knot a to knot b, as the robot's ``state_interpolate`` (Pinocchio's
+    ``interpolate``: a + w (b - a) on vector coordinates, the geodesic
+    q0 (+) w (q1 (-) q0) on Lie groups; velocities linear)."""
+    lines: list[str] = []
+    for seg in segments:
+        q = seg.idx_q
+        if seg.kind == VECTOR:
+            lines.append(f"    x0[{q}] = a[{q}] + w * (b[{q}] - a[{q}]); /* {seg.name} */")
+        elif seg.kind == SO2:
+            lines.append(
+                f"    {p}_so2_interpolate(a + {q}, b + {q}, w, x0 + {q}); /* {seg.name} */"
+            )
+        elif seg.kind == SPHERICAL:
+            lines.append(
+                f"    {p}_quaternion_interpolate(a + {q}, b + {q}, w, x0 + {q}); /* {seg.name} */"
+            )
+        else:  # pragma: no cover - joint_segments refuses other kinds
+            raise ExportError(f"no C interpolation code for joint kind {seg.kind!r}")
+    lines.append("    /* velocities: v0 + w (v1 - v0) */")
+    lines.append(f"    for (i = {nq}; i < {nq + nv}; ++i) x0[i] = a[i] + w * (b[i] - a[i]);")
+    return "\n".join(lines)
+
+
 _SO2 = """
 /* Pinocchio's SO(2) difference: the angle of R(a)^T R(b), q = (cos, sin). */
 static double {p}_so2_difference(const double *a, const double *b)
 {{
     return atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]);
+}}
+"""
+
+_SO2_INTERPOLATE = """
+/* The point a fraction w of the way from a to b on the circle: a rotated by w (b (-) a). */
+static void {p}_so2_interpolate(const double *a, const double *b, double w, double *out)
+{{
+    double angle = w * {p}_so2_difference(a, b), c = cos(angle), s = sin(angle);
+    out[0] = a[0] * c - a[1] * s;
+    out[1] = a[1] * c + a[0] * s;
 }}
 """
 
@@ -152,6 +187,34 @@ static void {p}_quaternion_difference(const double *a, const double *b, double *
     d[0] = s * px;
     d[1] = s * py;
     d[2] = s * pz;
+}}
+"""
+
+_QUAT_INTERPOLATE = """
+/* Pinocchio's SO(3) interpolation: a (+) w (b (-) a) = a * exp3(w log3(conj(a) b)),
+ * then its first-order renormalisation of the product. */
+static void {p}_quaternion_interpolate(const double *a, const double *b, double w, double *out)
+{{
+    double d[3], n, s, ex, ey, ez, ew, k;
+    {p}_quaternion_difference(a, b, d);
+    d[0] *= w;
+    d[1] *= w;
+    d[2] *= w;
+    n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    s = n > 0.0 ? sin(0.5 * n) / n : 0.5;
+    ex = s * d[0];
+    ey = s * d[1];
+    ez = s * d[2];
+    ew = cos(0.5 * n);
+    out[0] = a[3] * ex + ew * a[0] + (a[1] * ez - a[2] * ey);
+    out[1] = a[3] * ey + ew * a[1] + (a[2] * ex - a[0] * ez);
+    out[2] = a[3] * ez + ew * a[2] + (a[0] * ey - a[1] * ex);
+    out[3] = a[3] * ew - (a[0] * ex + a[1] * ey + a[2] * ez);
+    k = 0.5 * (3.0 - (out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]));
+    out[0] *= k;
+    out[1] *= k;
+    out[2] *= k;
+    out[3] *= k;
 }}
 """
 
@@ -301,10 +364,15 @@ def _source(law: ExportedLaw, p: str) -> str:
         "",
     ]
     kinds = {s.kind for s in law.segments}
+    trajectory = law.kind == "trajectory"
     if SO2 in kinds:
         out.append(_SO2.format(p=p))
+        if trajectory:
+            out.append(_SO2_INTERPOLATE.format(p=p))
     if SPHERICAL in kinds:
         out.append(_QUAT.format(p=p))
+        if trajectory:
+            out.append(_QUAT_INTERPOLATE.format(p=p))
     out += [
         f"static int {p}_all_finite(const double *x, int n)",
         "{",
@@ -347,6 +415,22 @@ def _source(law: ExportedLaw, p: str) -> str:
         ]
         return "\n".join(out)
     n = law.n_knots
+    if law.lie_group:
+        interpolation = [f"    {p}_interpolate({p}_states[k], {p}_states[k + 1], w, x0);"]
+        out += [
+            "/* x0 = the state a fraction w of the way from knot a to knot b (on the manifold). */",
+            f"static void {p}_interpolate(const double *a, const double *b, double w, double *x0)",
+            "{",
+            "    int i;",
+            interpolate_code(law.segments, law.nq, law.nv, p),
+            "}",
+            "",
+        ]
+    else:  # a vector space: the Python law's x0 = s_k + w (s_k+1 - s_k), one loop
+        interpolation = [
+            f"    for (j = 0; j < {P}_NX; ++j)",
+            f"        x0[j] = {p}_states[k][j] + w * ({p}_states[k + 1][j] - {p}_states[k][j]);",
+        ]
     if law.uniform:
         search = [
             "        /* uniform knots: one division, as Trajectory.locate */",
@@ -388,8 +472,7 @@ def _source(law: ExportedLaw, p: str) -> str:
         *search,
         f"        w = (t - {p}_times[k]) / ({p}_times[k + 1] - {p}_times[k]);",
         "    }",
-        f"    for (j = 0; j < {P}_NX; ++j)",
-        f"        x0[j] = {p}_states[k][j] + w * ({p}_states[k + 1][j] - {p}_states[k][j]);",
+        *interpolation,
         f"    {p}_difference(x, x0, dx);",
         f"    for (i = 0; i < {P}_NU; ++i) {{",
         f"        const double *g0 = {p}_gains[k][i], *g1 = {p}_gains[k + 1][i];",

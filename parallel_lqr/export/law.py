@@ -179,7 +179,7 @@ def exported_law(
     ------
     ExportError
         For another kind of controller, a joint type without C difference code,
-        or a trajectory law on Lie-group joints (not supported yet).
+        or a joint type without C difference code.
     """
     robot = controller.robot
     segments = joint_segments(robot.model)
@@ -204,12 +204,6 @@ def exported_law(
             **common,
         )
     if isinstance(controller, TrajectoryLQR):
-        if any(s.kind != VECTOR for s in segments):
-            raise ExportError(
-                f"{robot.name}: the C export of a trajectory law supports revolute and "
-                "prismatic joints only so far (the reference's interpolation on Lie-group "
-                "joints is not generated yet)"
-            )
         ref = controller.reference
         # the Python law's own choice between one division and a search
         uniform = getattr(controller, "_uniform", None)
