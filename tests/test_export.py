@@ -310,12 +310,12 @@ def test_export_works_for_every_shipped_robot(path, tmp_path):
 
 # ------------------------------------------------------------- Lie groups
 def _lie_model() -> pin.Model:
-    """A chain with every joint kind the generator knows: revolute, prismatic,
-    spherical (nq 4, nv 3) and unbounded revolute (nq 2, nv 1)."""
+    """A chain with every joint kind the generator knows: revolute, prismatic and
+    spherical (nq 4, nv 3)."""
     model = pin.Model()
     parent = 0
     for i, joint in enumerate(
-        [pin.JointModelRZ(), pin.JointModelSpherical(), pin.JointModelPX(), pin.JointModelRUBY()]
+        [pin.JointModelRZ(), pin.JointModelSpherical(), pin.JointModelPX(), pin.JointModelRY()]
         + [pin.JointModelSpherical(), pin.JointModelRX()]
     ):
         parent = model.addJoint(parent, joint, pin.SE3.Random(), f"j{i}")
@@ -353,12 +353,13 @@ int main(void)
 
 
 def test_c_difference_and_interpolation_equal_pinocchio_on_lie_group_joints(tmp_path):
-    from parallel_lqr.export.codegen import _QUAT, _QUAT_INTERPOLATE, _SO2, _SO2_INTERPOLATE
+    from parallel_lqr.export.codegen import _QUAT, _QUAT_INTERPOLATE
 
+    pin.seed(5)  # Pinocchio's random models and configurations, reproducible
     model = _lie_model()
     segments = joint_segments(model)
-    assert {s.kind for s in segments} == {"vector", "spherical", "so2"}
-    helpers = (_SO2 + _SO2_INTERPOLATE + _QUAT + _QUAT_INTERPOLATE).format(p="lie")
+    assert {s.kind for s in segments} == {"vector", "spherical"}
+    helpers = (_QUAT + _QUAT_INTERPOLATE).format(p="lie")
     source = _DIFF_MAIN % {
         "helpers": helpers,
         "body": difference_code(segments, model.nq, model.nv, "lie"),
@@ -433,10 +434,13 @@ def test_laws_on_a_ball_joint_robot_equal_python_in_c(coupled, tmp_path):
         assert_same_action(c_tracking(x, t), tracking(x, t), scale)
 
 
-def test_joint_types_without_c_difference_are_refused():
+@pytest.mark.parametrize("joint", [pin.JointModelFreeFlyer(), pin.JointModelRUBZ()])
+def test_joint_types_without_c_difference_are_refused(joint):
+    # an unbounded revolute's (cos, sin) is left out on purpose: Pinocchio's difference
+    # returned 0 for steps of 4e-10 and 7e-9 rad in our checks, which C would have to imitate
     model = pin.Model()
-    model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
-    with pytest.raises(ExportError, match="joint 'base' of type JointModelFreeFlyer has no C"):
+    model.addJoint(0, joint, pin.SE3.Identity(), "base")
+    with pytest.raises(ExportError, match=f"joint 'base' of type {joint.shortname()} has no C"):
         joint_segments(model)
 
 

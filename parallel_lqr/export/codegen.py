@@ -25,7 +25,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from parallel_lqr.errors import ExportError
-from parallel_lqr.export.law import SO2, SPHERICAL, VECTOR, ExportedLaw, JointSegment
+from parallel_lqr.export.law import SPHERICAL, VECTOR, ExportedLaw, JointSegment
 
 OK, BEFORE_START, AFTER_END, NOT_FINITE = 0, 1, 2, 3
 """Return codes of ``plqr_control`` (also #defined in the header)."""
@@ -60,8 +60,6 @@ def state_labels(law: ExportedLaw) -> tuple[list[str], list[str]]:
     for seg in law.segments:
         if seg.kind == SPHERICAL:
             q_parts, v_parts = ["x", "y", "z", "w"], ["x", "y", "z"]
-        elif seg.kind == SO2:
-            q_parts, v_parts = ["cos", "sin"], [""]
         else:
             q_parts, v_parts = [""], [""]
         for i, part in enumerate(q_parts):
@@ -77,9 +75,8 @@ def difference_code(segments: Iterable[JointSegment], nq: int, nv: int, p: str) 
     """Body of ``static void {p}_difference(x, x0, dx)``: dx = x ⊖ x0 (length 2 nv).
 
     Each joint kind maps to its own code: a subtraction for revolute and prismatic
-    joints (consecutive ones share a loop), the angle of R0^T R1 for an unbounded
-    revolute joint, and log3(conj(q0) q1) for a spherical joint, as Pinocchio's
-    ``difference`` computes them.  Velocities always subtract.
+    joints (consecutive ones share a loop) and log3(conj(q0) q1) for a spherical
+    joint, as Pinocchio's ``difference`` computes them.  Velocities always subtract.
     """
     lines: list[str] = []
     run: list[JointSegment] = []
@@ -107,12 +104,7 @@ def difference_code(segments: Iterable[JointSegment], nq: int, nv: int, p: str) 
             run.append(seg)
             continue
         flush()
-        if seg.kind == SO2:
-            lines.append(f"    /* {seg.name}: unbounded revolute, angle of R(q0)^T R(q) */")
-            lines.append(
-                f"    dx[{seg.idx_v}] = {p}_so2_difference(x0 + {seg.idx_q}, x + {seg.idx_q});"
-            )
-        elif seg.kind == SPHERICAL:
+        if seg.kind == SPHERICAL:
             lines.append(f"    /* {seg.name}: spherical, log3(conj(q0) q) in the joint frame */")
             lines.append(
                 f"    {p}_quaternion_difference(x0 + {seg.idx_q}, x + {seg.idx_q}, "
@@ -136,10 +128,6 @@ def interpolate_code(segments: Iterable[JointSegment], nq: int, nv: int, p: str)
         q = seg.idx_q
         if seg.kind == VECTOR:
             lines.append(f"    x0[{q}] = a[{q}] + w * (b[{q}] - a[{q}]); /* {seg.name} */")
-        elif seg.kind == SO2:
-            lines.append(
-                f"    {p}_so2_interpolate(a + {q}, b + {q}, w, x0 + {q}); /* {seg.name} */"
-            )
         elif seg.kind == SPHERICAL:
             lines.append(
                 f"    {p}_quaternion_interpolate(a + {q}, b + {q}, w, x0 + {q}); /* {seg.name} */"
@@ -150,24 +138,6 @@ def interpolate_code(segments: Iterable[JointSegment], nq: int, nv: int, p: str)
     lines.append(f"    for (i = {nq}; i < {nq + nv}; ++i) x0[i] = a[i] + w * (b[i] - a[i]);")
     return "\n".join(lines)
 
-
-_SO2 = """
-/* Pinocchio's SO(2) difference: the angle of R(a)^T R(b), q = (cos, sin). */
-static double {p}_so2_difference(const double *a, const double *b)
-{{
-    return atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]);
-}}
-"""
-
-_SO2_INTERPOLATE = """
-/* The point a fraction w of the way from a to b on the circle: a rotated by w (b (-) a). */
-static void {p}_so2_interpolate(const double *a, const double *b, double w, double *out)
-{{
-    double angle = w * {p}_so2_difference(a, b), c = cos(angle), s = sin(angle);
-    out[0] = a[0] * c - a[1] * s;
-    out[1] = a[1] * c + a[0] * s;
-}}
-"""
 
 _QUAT = """
 /* Pinocchio's SO(3) difference on unit quaternions stored (x, y, z, w):
@@ -365,10 +335,6 @@ def _source(law: ExportedLaw, p: str) -> str:
     ]
     kinds = {s.kind for s in law.segments}
     trajectory = law.kind == "trajectory"
-    if SO2 in kinds:
-        out.append(_SO2.format(p=p))
-        if trajectory:
-            out.append(_SO2_INTERPOLATE.format(p=p))
     if SPHERICAL in kinds:
         out.append(_QUAT.format(p=p))
         if trajectory:

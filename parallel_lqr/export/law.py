@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 
     from parallel_lqr.robot import ParallelRobot
 
-VECTOR, SO2, SPHERICAL = "vector", "so2", "spherical"
+VECTOR, SPHERICAL = "vector", "spherical"
 """Kinds of joint segments, each with its own C difference code (see codegen)."""
 
 
@@ -38,8 +38,8 @@ class JointSegment:
     name:
         Joint name.
     kind:
-        ``"vector"`` (q - q0), ``"so2"`` (unbounded revolute, (cos, sin)) or
-        ``"spherical"`` (unit quaternion x, y, z, w; Pinocchio's log3 difference).
+        ``"vector"`` (q - q0) or ``"spherical"`` (unit quaternion x, y, z, w;
+        Pinocchio's log3 difference).
     idx_q, nq, idx_v, nv:
         Coordinates of the joint in q and in v.
     unit_q, unit_v:
@@ -118,7 +118,7 @@ class ExportedLaw:
 
     @property
     def lie_group(self) -> bool:
-        """True when some joint needs a Lie-group difference (nq != nv, or an SO(2) joint)."""
+        """True when some joint needs a Lie-group difference (nq != nv)."""
         return any(s.kind != VECTOR for s in self.segments)
 
     @property
@@ -143,14 +143,12 @@ def joint_segments(model: pin.Model) -> tuple[JointSegment, ...]:
             prismatic = short.startswith("JointModelP")
             unit_q, unit_v = ("m", "m/s") if prismatic else ("rad", "rad/s")
             kind = VECTOR
-        elif short.startswith("JointModelRUB"):
-            kind, unit_q, unit_v = SO2, "cos, sin", "rad/s"
         elif short == "JointModelSpherical":
             kind, unit_q, unit_v = SPHERICAL, "quaternion x, y, z, w", "rad/s (local)"
         else:
             raise ExportError(
                 f"joint {name!r} of type {short} has no C difference code; the C export "
-                "supports revolute, prismatic, unbounded revolute and spherical joints"
+                "supports revolute, prismatic and spherical joints"
             )
         out.append(
             JointSegment(name, kind, joint.idx_q, joint.nq, joint.idx_v, joint.nv, unit_q, unit_v)
