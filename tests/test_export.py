@@ -404,7 +404,7 @@ def coupled():
 
 
 def test_laws_on_a_ball_joint_robot_equal_python_in_c(coupled, tmp_path):
-    eq = coupled.equilibrium("rest")
+    eq = holding_equilibrium(coupled, "rest")
     fixed = FixedPointLQR(coupled, eq)
     export_c(fixed, tmp_path / "fixed")
     assert "quaternion_difference" in (tmp_path / "fixed" / "plqr_law.c").read_text()
