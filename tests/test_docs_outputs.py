@@ -1,0 +1,54 @@
+"""Every command output shown in the docs is what the command prints now (issue 13).
+
+After a change of output, ``python docs/hooks/outputs.py --write`` rewrites the blocks.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+
+import pytest
+
+from .conftest import ROOT
+
+_spec = importlib.util.spec_from_file_location("docs_outputs", ROOT / "docs/hooks/outputs.py")
+outputs = importlib.util.module_from_spec(_spec)
+sys.modules["docs_outputs"] = outputs  # dataclasses look their module up there
+_spec.loader.exec_module(outputs)
+
+SHOWN = outputs.shown_outputs()
+
+
+def test_the_docs_show_command_outputs():
+    assert len(SHOWN) >= 4
+    assert {s.page.name for s in SHOWN} >= {"getting-started.md", "guide-new-robot.md"}
+
+
+@pytest.mark.parametrize("shown", SHOWN, ids=[s.where for s in SHOWN])
+def test_shown_output_is_what_the_command_prints(shown, tmp_path):
+    actual = outputs.run(shown, outputs.scratch())
+    assert outputs.compare(shown, actual), (
+        f"{shown.where}: the output shown for '{shown.command}' is stale; "
+        "run 'python docs/hooks/outputs.py --write'.\nNow it prints:\n" + "\n".join(actual)
+    )
+
+
+def test_a_truncated_block_compares_its_first_lines_only(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text("```console\n$ parallel-lqr --help\nusage: x\n...\n```\n")
+    (shown,) = outputs.shown_outputs([page])
+    assert shown.truncated and shown.expected == ["usage: x"]
+    assert outputs.compare(shown, ["usage: x", "more"])
+    assert not outputs.compare(shown, ["usage: y", "more"])
+    outputs.write(shown, ["usage: y", "more"])
+    assert page.read_text() == "```console\n$ parallel-lqr --help\nusage: y\n...\n```\n"
+
+
+def test_commands_without_output_are_examples_and_not_run(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text(
+        "<!-- setup: python s.py -->\n```console\n$ parallel-lqr a\n$ parallel-lqr b\nout\n```\n"
+    )
+    (shown,) = outputs.shown_outputs([page])
+    assert shown.command == "parallel-lqr b" and shown.setup == "python s.py"
