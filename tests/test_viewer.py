@@ -424,3 +424,25 @@ def test_server_does_not_outlive_a_killed_viewer_process() -> None:
         if parent.poll() is None:
             parent.kill()
             parent.wait()
+
+
+def test_server_program_imports_nothing_from_the_package() -> None:
+    # The viewer runs it from its file (python -P server.py) to start fast: an import
+    # of parallel_lqr there would pull in Pinocchio, or fail outside an installed tree.
+    import ast
+
+    import parallel_lqr.viewer.server as server
+
+    tree = ast.parse(Path(server.__file__).read_text())
+    modules = [
+        name
+        for node in ast.walk(tree)
+        for name in (
+            [a.name for a in node.names]
+            if isinstance(node, ast.Import)
+            else [node.module or ""]
+            if isinstance(node, ast.ImportFrom)
+            else []
+        )
+    ]
+    assert modules and not [m for m in modules if m.split(".")[0] == "parallel_lqr"], modules
