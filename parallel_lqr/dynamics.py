@@ -32,7 +32,6 @@ users who integrate g themselves.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -238,9 +237,22 @@ class ConstrainedDynamics:
                 )
             )
         self._pin_datas = [cm.createData() for cm in self._pin_models]
+        # Pinocchio's own vectors: a Python list is converted at every call (1.5 us measured)
+        self._pin_models_vec = pin.StdVec_RigidConstraintModel()
+        self._pin_datas_vec = pin.StdVec_RigidConstraintData()
+        for cm, cd in zip(self._pin_models, self._pin_datas, strict=True):
+            self._pin_models_vec.append(cm)
+            self._pin_datas_vec.append(cd)
         self.data_pin = self.model.createData()
-        pin.initConstraintDynamics(self.model, self.data_pin, self._pin_models, self._pin_datas)
+        pin.initConstraintDynamics(
+            self.model, self.data_pin, self._pin_models_vec, self._pin_datas_vec
+        )
         self._proximal = pin.ProximalSettings(1e-12, 1e-10, 20)
+        self._max_iter = self._proximal.max_iter
+        self._actuated = robot.actuated_v
+        self._tau = np.zeros(n)  # S u is a selection: written in place, the rest stays 0
+        self._u_shape = (robot.nu,)
+        self._exact = baumgarte == (0.0, 0.0)
 
     # --------------------------------------------------------------- forward
     def g(self, x: np.ndarray, u: np.ndarray, external: External = None) -> np.ndarray:
@@ -254,21 +266,33 @@ class ConstrainedDynamics:
         if type(x) is not np.ndarray or x.shape != self._x_shape:
             self.robot.split(x)  # raises the shape error
             x = np.asarray(x, dtype=float)
-        q, v = x[: self._nq], x[self._nq :]
-        u = self._check_u(u)
-        if self.baumgarte != (0.0, 0.0):
+        if type(u) is not np.ndarray or u.shape != self._u_shape or u.dtype != np.float64:
+            u = self._check_u(u)
+        nq = self._nq
+        q, v = x[:nq], x[nq:]
+        if not self._exact:
             return self.forward(x, u, external).xdot
-        tau = self.robot.S @ u
+        tau = self._tau
+        tau[self._actuated] = u
         if external:
             model, data = self.model, self.data_pin
             for fid, w in self._wrenches(external):
                 tau = tau + pin.computeFrameJacobian(model, data, q, fid, LWA).T @ w
+        settings = self._proximal
         a = pin.constraintDynamics(
-            self.model, self.data_pin, q, v, tau, self._pin_models, self._pin_datas, self._proximal
+            self.model,
+            self.data_pin,
+            q,
+            v,
+            tau,
+            self._pin_models_vec,
+            self._pin_datas_vec,
+            settings,
         )
-        if self._proximal.iter >= self._proximal.max_iter or not math.isfinite(a @ a):
+        # a NaN never meets the proximal tolerance, so this also catches non-finite results
+        if settings.iter >= self._max_iter:
             return self.forward(x, u, external).xdot
-        return np.concatenate([v, a])
+        return np.concatenate((v, a))
 
     def forward(self, x: np.ndarray, u: np.ndarray, external: External = None) -> ForwardDynamics:
         """Solve the KKT system at (x, u); also returns the constraint forces."""

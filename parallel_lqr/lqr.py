@@ -23,7 +23,7 @@ import scipy.linalg
 
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import ControllerError, NotStabilizableError
-from parallel_lqr.linalg import numerical_rank
+from parallel_lqr.linalg import RANK_TOL
 from parallel_lqr.tangent import tangent_basis
 
 if TYPE_CHECKING:
@@ -416,25 +416,35 @@ def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.nd
     nx, d = robot.ndx, robot.state_dim
     f_all = np.array([robot.state_constraint_jacobian(x) for x in reference.states])
     f_dot = np.gradient(f_all, times, axis=0)
-    u_all = np.empty((n_knots, nx, d))
-    ud_all = np.empty((n_knots, nx, d))
-    prev = None
-    for k in range(n_knots):
-        left, sv, vt = np.linalg.svd(f_all[k])
-        # a robot without loops has no constraint rows: F_x is empty and U = I
-        rank = numerical_rank(sv)
-        if nx - rank != d:
-            raise ControllerError(
-                f"F_x loses rank at t = {times[k]:.4g} s (tangent space of dimension "
-                f"{nx - rank}, expected {d}): the reference leaves the regular part of the manifold"
-            )
-        basis = vt[rank:].T
-        if prev is not None:
-            w_left, _, w_right = np.linalg.svd(basis.T @ prev)
-            basis = basis @ (w_left @ w_right)
-        pinv = (vt[:rank].T / sv[:rank]) @ left[:, :rank].T
-        ud_all[k] = -pinv @ f_dot[k] @ basis
-        u_all[k] = prev = basis
+    # every knot's SVD in one batched call; the rank must be the same at all of them
+    left, sv, vt = np.linalg.svd(f_all)
+    # the rule of numerical_rank, at every knot at once
+    ranks = np.sum(sv > RANK_TOL * np.maximum(1.0, sv[:, :1]), axis=1)
+    bad = np.flatnonzero(nx - ranks != d)
+    if bad.size:
+        k = int(bad[0])
+        raise ControllerError(
+            f"F_x loses rank at t = {times[k]:.4g} s (tangent space of dimension "
+            f"{nx - int(ranks[k])}, expected {d}): the reference leaves the regular part of "
+            "the manifold"
+        )
+    rank = nx - d
+    null = np.swapaxes(vt[:, rank:], 1, 2)  # N_k (nx x d)
+    # Procrustes: U_k = N_k W_k with W_k the polar factor of N_k^T U_{k-1} = (N_k^T N_{k-1})
+    # W_{k-1}; the polar factor of C W (W orthogonal) is polar(C) W, so W_k = P_k W_{k-1}
+    # with P_k = polar(N_k^T N_{k-1}), all P_k from one batched SVD
+    w_left, _, w_right = np.linalg.svd(np.swapaxes(null[1:], 1, 2) @ null[:-1])
+    polar = w_left @ w_right
+    rotations = np.empty((n_knots, d, d))
+    rotations[0] = w = np.eye(d)
+    for k in range(1, n_knots):
+        rotations[k] = w = polar[k - 1] @ w
+    u_all = null @ rotations
+    # U_dot = -F_x^+ F_x_dot U, F_x^+ from the same SVD
+    pinv = (np.swapaxes(vt[:, :rank], 1, 2) / sv[:, None, :rank]) @ np.swapaxes(
+        left[:, :, :rank], 1, 2
+    )
+    ud_all = -(pinv @ (f_dot @ u_all))
     return u_all, ud_all
 
 
@@ -500,16 +510,22 @@ class TrajectoryLQR:
         n_knots, d = times.size, robot.state_dim
         u_all, ud_all = continuous_basis(robot, reference)
         t_basis = time.perf_counter()
-        a_all = np.empty((n_knots, d, d))
-        b_all = np.empty((n_knots, d, robot.nu))
-        for k in range(n_knots):
-            lin = dynamics_of(robot).derivatives(reference.states[k], reference.actions[k])
-            # error dynamics of x (-) x0(t): g_x plus the transport term of ball joints
-            a_k = lin.g_x + robot.state_transport(reference.states[k])
-            a_all[k] = ud_all[k].T @ u_all[k] + u_all[k].T @ a_k @ u_all[k]
-            b_all[k] = u_all[k].T @ lin.g_u
+        ndx = robot.ndx
+        g_x = np.empty((n_knots, ndx, ndx))
+        g_u = np.empty((n_knots, ndx, robot.nu))
+        derivatives = dynamics_of(robot).derivatives
+        vector = robot.nq == robot.nv
+        for k, (x_k, u_k) in enumerate(zip(reference.states, reference.actions, strict=True)):
+            lin = derivatives(x_k, u_k)
+            g_x[k], g_u[k] = lin.g_x, lin.g_u
+            if not vector:  # error dynamics of x (-) x0(t): the transport term of ball joints
+                g_x[k] += robot.state_transport(x_k)
+        # Eq. (29) at every knot in batched products
+        u_t = np.swapaxes(u_all, 1, 2)
+        a_all = np.swapaxes(ud_all, 1, 2) @ u_all + u_t @ (g_x @ u_all)
+        b_all = u_t @ g_u
         t_lin = time.perf_counter()
-        q_all = np.einsum("kia,ij,kjb->kab", u_all, Q, u_all)
+        q_all = u_t @ Q @ u_all
         if S_final is None:
             S_final = self._default_final(reference, u_all[-1], q_all[-1], R, Q)
         S_final = np.asarray(S_final, dtype=float)
@@ -518,15 +534,15 @@ class TrajectoryLQR:
         t_riccati = time.perf_counter()
         s_all = riccati_backward(times, a_all, b_all, q_all, R, S_final)
         t_riccati = time.perf_counter() - t_riccati
-        min_eig = float(min(np.linalg.eigvalsh(s).min() for s in s_all))
+        min_eig = float(np.linalg.eigvalsh(s_all).min())
         if min_eig < -1e-8 * max(1.0, float(np.abs(s_all).max())):
             raise ControllerError(
                 "the Riccati solution lost positive semi-definiteness "
                 f"(smallest eigenvalue {min_eig:.3g})"
             )
         r_inv = np.linalg.inv(R)
-        k_all = np.einsum("ij,kaj,kab->kib", r_inv, b_all, s_all)
-        g_all = np.einsum("kia,kxa->kix", k_all, u_all)
+        k_all = r_inv @ np.swapaxes(b_all, 1, 2) @ s_all
+        g_all = k_all @ u_t
         timings = {
             "basis": t_basis - start,
             "linearisation": t_lin - t_basis,
@@ -536,11 +552,32 @@ class TrajectoryLQR:
         self.result = TrajectoryLQRResult(
             times, k_all, g_all, s_all, u_all, ud_all, a_all, b_all, S_final, min_eig, timings
         )
-        self._gains = g_all
-        self._dg = np.diff(g_all, axis=0)
+        self._init_law(reference, g_all)
+
+    def _init_law(self, reference: Trajectory, g_all: np.ndarray) -> None:
+        """Knot data of the law in one row per knot, and the buffers of one evaluation.
+
+        Row k holds (x0, u0, G) at knot k, so that one blend of two rows
+        interpolates all three (the same arithmetic as three separate blends).
+        """
+        robot = self.robot
+        nx, ndx, nu, n_knots = robot.nx, robot.ndx, robot.nu, reference.times.size
         self._vector = robot.nq == robot.nv
-        self._dx = np.diff(reference.states, axis=0)
-        self._du = np.diff(reference.actions, axis=0)
+        rows = np.hstack([reference.states, reference.actions, g_all.reshape(n_knots, nu * ndx)])
+        self._rows, self._drows = rows, np.diff(rows, axis=0)
+        self._blend = np.empty(rows.shape[1])
+        self._x0 = self._blend[:nx]
+        self._u0 = self._blend[nx : nx + nu]
+        self._gain = self._blend[nx + nu :].reshape(nu, ndx)
+        self._dx_buf = np.empty(ndx)
+        self._gdx_buf = np.empty(nu)
+        times = reference.times
+        self._times = times.tolist()  # Python floats: the same IEEE arithmetic, faster
+        steps = np.diff(times)
+        self._uniform = bool(np.allclose(steps, steps[0], rtol=1e-9, atol=1e-12))
+        self._t0, self._tf = self._times[0], self._times[-1]
+        self._step = self._times[1] - self._times[0]
+        self._last = n_knots - 2
 
     def _default_final(self, reference, basis, q_final, r, q_full) -> np.ndarray:
         x_f, u_f = reference.states[-1], reference.actions[-1]
@@ -559,18 +596,32 @@ class TrajectoryLQR:
     def __call__(self, x: np.ndarray, t: float) -> np.ndarray:
         """u = u0(t) - K~(t) U(t)^T (x (-) x0(t)), gains and reference linear between knots.
 
-        The reference state is interpolated on the manifold (Pinocchio's
-        ``interpolate``) when the configuration is not a vector space.
+        The knot search is that of :meth:`Trajectory.locate`; the blend and the
+        product run in buffers of the controller, so the only array created is
+        the returned action (one controller per thread).  The reference state
+        is interpolated on the manifold (Pinocchio's ``interpolate``) when the
+        configuration is not a vector space.
         """
-        k, w = self.reference.locate(t)
-        ref = self.reference
-        u0 = ref.actions[k] + w * self._du[k]
-        gain = self._gains[k] + w * self._dg[k]
-        if self._vector:
-            return u0 - gain @ (x - (ref.states[k] + w * self._dx[k]))
-        robot = self.robot
-        x0 = robot.state_interpolate(ref.states[k], ref.states[k + 1], w)
-        return u0 - gain @ robot.state_difference(x0, x)
+        if t <= self._t0:
+            k, w = 0, 0.0
+        elif t >= self._tf:
+            k, w = self._last, 1.0
+        elif self._uniform:
+            times = self._times
+            k = min(int((t - self._t0) / self._step), self._last)
+            w = (t - times[k]) / (times[k + 1] - times[k])
+        else:
+            k, w = self.reference.locate(t)
+        blend = self._blend
+        np.multiply(self._drows[k], w, out=blend)
+        np.add(self._rows[k], blend, out=blend)
+        if not self._vector:
+            robot, states = self.robot, self.reference.states
+            x0 = robot.state_interpolate(states[k], states[k + 1], w)
+            return self._u0 - self._gain @ robot.state_difference(x0, x)
+        np.subtract(x, self._x0, out=self._dx_buf)
+        np.matmul(self._gain, self._dx_buf, out=self._gdx_buf)
+        return self._u0 - self._gdx_buf
 
 
 def riccati_backward(
@@ -596,22 +647,26 @@ def riccati_backward(
     n_knots = times.size
     s_all = np.empty((n_knots, d, d))
     s_all[-1] = s = 0.5 * (s_final + s_final.T)
-    ham = np.empty((2 * d, 2 * d))
+    if n_knots < 2:
+        return s_all
+    # every interval's Hamiltonian (midpoint coefficients) and its exponential, batched
+    a = 0.5 * (a_all[:-1] + a_all[1:])
+    b = 0.5 * (b_all[:-1] + b_all[1:])
+    ham = np.empty((n_knots - 1, 2 * d, 2 * d))
+    ham[:, :d, :d] = a
+    ham[:, :d, d:] = -(b @ r_inv @ np.swapaxes(b, 1, 2))
+    ham[:, d:, :d] = -0.5 * (q_all[:-1] + q_all[1:])
+    ham[:, d:, d:] = -np.swapaxes(a, 1, 2)
+    phi = scipy.linalg.expm(-np.diff(times)[:, None, None] * ham)
+    p11, p12 = phi[:, :d, :d], phi[:, :d, d:]
+    p21, p22 = phi[:, d:, :d], phi[:, d:, d:]
     for k in range(n_knots - 2, -1, -1):
-        dt = times[k + 1] - times[k]
-        a = 0.5 * (a_all[k] + a_all[k + 1])
-        b = 0.5 * (b_all[k] + b_all[k + 1])
-        q = 0.5 * (q_all[k] + q_all[k + 1])
-        ham[:d, :d] = a
-        ham[:d, d:] = -b @ r_inv @ b.T
-        ham[d:, :d] = -q
-        ham[d:, d:] = -a.T
-        phi = scipy.linalg.expm(-dt * ham)
-        x = phi[:d, :d] + phi[:d, d:] @ s
-        y = phi[d:, :d] + phi[d:, d:] @ s
+        x = p11[k] + p12[k] @ s
+        y = p21[k] + p22[k] @ s
         s = np.linalg.solve(x.T, y.T).T
-        s = 0.5 * (s + s.T)
-        if not np.all(np.isfinite(s)):
-            raise ControllerError(f"the Riccati solution is not finite at t = {times[k]:.4g} s")
-        s_all[k] = s
+        s_all[k] = s = 0.5 * (s + s.T)
+    finite = np.isfinite(s_all).all(axis=(1, 2))
+    if not finite.all():
+        k = int(np.flatnonzero(~finite)[-1])  # the first one met going backwards
+        raise ControllerError(f"the Riccati solution is not finite at t = {times[k]:.4g} s")
     return s_all

@@ -15,6 +15,7 @@ g (Eq. 6), then a projection back onto the state manifold.
 
 from __future__ import annotations
 
+import math
 from functools import partial
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
@@ -135,7 +136,8 @@ class PinocchioPlant:
         return rk4_step(partial(_field, self._dyn.g, u, external), 0.0, x, h, self._add)
 
     def residual(self, x: np.ndarray) -> float:
-        value = float(np.linalg.norm(self.robot.state_constraint(x)))
+        drift = self.robot.state_constraint(x)
+        value = math.sqrt(drift @ drift)  # np.linalg.norm's own formula, without its overhead
         self._checked = (x, value)
         return value
 

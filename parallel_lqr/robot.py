@@ -170,6 +170,8 @@ class ParallelRobot:
         self.data = self.model.createData()
         self.n_constraints = sum(c.size for c in self.closures)
         self.rows, self.constraint_rank = self._select_rows()
+        self._state_rows = np.concatenate([self.rows, self.n_constraints + self.rows])
+        self._split_at, self._x_shape = self.model.nq, (self.model.nq + self.model.nv,)
         if self.nv - self.constraint_rank <= 0:
             raise RobotDescriptionError(
                 description.path,
@@ -343,13 +345,31 @@ class ParallelRobot:
         return out
 
     def state_constraint(self, x: np.ndarray) -> np.ndarray:
-        """F(x) = (Phi(q), J(q) v), Eq. (3)."""
+        """F(x) = (Phi(q), J(q) v), Eq. (3).
+
+        One forward-kinematics pass gives both halves: the closure frames'
+        placements (Phi) and their relative velocity, which is J v (the rows
+        of J are those velocities, Eq. 10) without forming J.  This is the
+        drift check of every simulation step.
+        """
         q, v = self.split(x)
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        return np.concatenate(
-            [self._residual_full()[self.rows], self._velocity_jacobian_full()[self.rows] @ v]
-        )
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q, v)
+        nc = self.n_constraints
+        full = np.empty(2 * nc)
+        for c in self.closures:
+            fa, fb, r = c.frame_a, c.frame_b, c.rows[0]
+            ma = pin.updateFramePlacement(model, data, fa)
+            mb = pin.updateFramePlacement(model, data, fb)
+            va = pin.getFrameVelocity(model, data, fa, LWA)
+            vb = pin.getFrameVelocity(model, data, fb, LWA)
+            full[r : r + 3] = ma.translation - mb.translation
+            if c.size == 6:
+                full[r + 3 : r + 6] = pin.log3(ma.rotation.T @ mb.rotation)
+                full[nc + r : nc + r + 6] = (va - vb).vector
+            else:
+                full[nc + r : nc + r + 3] = va.linear - vb.linear
+        return full[self._state_rows]
 
     def state_constraint_jacobian(self, x: np.ndarray) -> np.ndarray:
         """F_x = [[Phi_q, 0], [d(J v)/dq, J]], Eq. (10), (2 rank x 2 nv)."""
@@ -641,9 +661,9 @@ class ParallelRobot:
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x = np.asarray(x, dtype=float)
-        if x.shape != (self.nx,):
+        if x.shape != self._x_shape:
             raise DynamicsError(f"expected a state of shape ({self.nx},), got {x.shape}")
-        return x[: self.nq], x[self.nq :]
+        return x[: self._split_at], x[self._split_at :]
 
     def scaled(self, mass: float = 1.0, length: float = 1.0) -> ParallelRobot:
         """A copy with every mass multiplied by ``mass`` and every length by ``length``.

@@ -189,6 +189,19 @@ def pinocchio_forward_kinematics(
     return KinematicsSolution(q, sol.iterations, float(np.linalg.norm(robot.residual(q))))
 
 
+def _constraint_vectors(
+    robot: ParallelRobot,
+) -> tuple[pin.StdVec_RigidConstraintModel, pin.StdVec_RigidConstraintData]:
+    """The robot's closures as Pinocchio's own vectors, the fastest way to pass them
+    (a Python list is converted at every call)."""
+    models = pin.StdVec_RigidConstraintModel()
+    datas = pin.StdVec_RigidConstraintData()
+    for c in ProximalProjector.for_robot(robot).cmodels:
+        models.append(c)
+        datas.append(c.createData())
+    return models, datas
+
+
 def pinocchio_constraint_dynamics(
     robot: ParallelRobot,
 ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
@@ -201,8 +214,7 @@ def pinocchio_constraint_dynamics(
     """
     model = robot.model
     data = model.createData()
-    cmodels = ProximalProjector.for_robot(robot).cmodels
-    cdatas = [c.createData() for c in cmodels]
+    cmodels, cdatas = _constraint_vectors(robot)
     pin.initConstraintDynamics(model, data, cmodels, cdatas)
     settings = pin.ProximalSettings(1e-12, 1e-8, 10)  # mu = 0 gives NaN on planar loops
     nq = robot.nq
@@ -224,8 +236,7 @@ def pinocchio_constraint_dynamics_derivatives(
     """
     model = robot.model
     data = model.createData()
-    cmodels = ProximalProjector.for_robot(robot).cmodels
-    cdatas = [c.createData() for c in cmodels]
+    cmodels, cdatas = _constraint_vectors(robot)
     pin.initConstraintDynamics(model, data, cmodels, cdatas)
     settings = pin.ProximalSettings(1e-12, 1e-8, 10)
     nq = robot.nq
