@@ -74,6 +74,7 @@ nav:
   - Description format: description-format.md
   - Commands: commands.md
   - The law in C: export.md
+  - Campaigns: campaigns.md
   - Theory: theory.md
   - Architecture: architecture.md
   - Benchmarks: benchmarks.md
@@ -98,6 +99,7 @@ nav:
       - parallel_lqr.preload: api/preload.md
       - parallel_lqr.planning: api/planning.md
       - parallel_lqr.cases: api/cases.md
+      - parallel_lqr.campaigns: api/campaigns.md
       - parallel_lqr.plotting: api/plotting.md
       - parallel_lqr.report: api/report.md
       - parallel_lqr.viewer: api/viewer.md

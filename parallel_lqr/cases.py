@@ -6,10 +6,8 @@ line, the demo and a user's script share one implementation.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +17,7 @@ from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.plant import PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
-from parallel_lqr.robot import ParallelRobot, load_robot
+from parallel_lqr.robot import ParallelRobot
 from parallel_lqr.simulation import (
     Disturbance,
     SimulationOptions,
@@ -171,47 +169,6 @@ def hold_report(
     }
 
 
-def _trial(args: tuple[str, HoldOptions]) -> dict[str, Any]:
-    path, options = args
-    _, report = hold_pose(load_robot(path), options)
-    return {k: report[k] for k in ("recovered", "max_error", "final_error", "max_action", "seed")}
-
-
-def hold_campaign(
-    robot_path: str | Path,
-    options: HoldOptions,
-    trials: int,
-    *,
-    workers: int | None = None,
-    progress: bool = False,
-) -> dict[str, Any]:
-    """Test case A over ``trials`` seeds (options.seed, +1, ...), in parallel processes."""
-    jobs = [(str(robot_path), replace(options, seed=options.seed + i)) for i in range(trials)]
-    workers = workers or os.cpu_count() or 1
-    if workers == 1:
-        rows = [_trial(j) for j in jobs]
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            it = pool.map(_trial, jobs)
-            if progress:
-                from tqdm import tqdm
-
-                it = tqdm(it, total=trials, unit="trial")
-            rows = list(it)
-    peaks = np.array([r["max_error"] for r in rows])
-    return {
-        "trials": trials,
-        "recovery_rate": float(np.mean([r["recovered"] for r in rows])),
-        "max_error": {
-            "median": float(np.median(peaks)),
-            "p95": float(np.percentile(peaks, 95)),
-            "max": float(peaks.max()),
-        },
-        "max_action": float(max(r["max_action"] for r in rows)),
-        "failed_seeds": [r["seed"] for r in rows if not r["recovered"]],
-    }
-
-
 # ------------------------------------------------------------------ case B
 TRACK_TOL = 1e-2
 """Final joint error [rad] below which a tracking run counts as tracked."""
@@ -347,50 +304,4 @@ def track_run(
     figures = save_figure(fig, out / "track")
     summary["figures"] = [str(f) for f in figures]
     (out / "track.json").write_text(json.dumps(summary, indent=2))
-    return summary
-
-
-_TRACK_CACHE: dict[tuple, tuple[ParallelRobot, Any]] = {}
-
-
-def _track_trial(args: tuple[str, Any, str, TrackOptions]) -> dict[str, Any]:
-    robot_path, reference, controller, options = args
-    key = (robot_path, hash(reference.states.tobytes()))
-    if key not in _TRACK_CACHE:  # one robot and one gain schedule per worker process
-        from parallel_lqr.lqr import TrajectoryLQR
-
-        robot = load_robot(robot_path)
-        _TRACK_CACHE[key] = (robot, TrajectoryLQR(robot, reference))
-    robot, lqr = _TRACK_CACHE[key]
-    _, report = track_reference(robot, reference, controller, options, lqr=lqr)
-    return {"tracked": report["tracked"], "max_error": report["max_error"], "seed": options.seed}
-
-
-def track_campaign(
-    robot: ParallelRobot,
-    reference: Any,
-    controllers: Sequence[str],
-    options: TrackOptions,
-    trials: int,
-    *,
-    workers: int | None = None,
-) -> dict[str, Any]:
-    """Case B over ``trials`` seeded push sequences: success rate of each controller."""
-    jobs = [
-        (str(robot.description.path), reference, name, replace(options, seed=options.seed + i))
-        for name in controllers
-        for i in range(trials)
-    ]
-    workers = workers or os.cpu_count() or 1
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        rows = list(pool.map(_track_trial, jobs))
-    summary: dict[str, Any] = {}
-    for k, name in enumerate(controllers):
-        mine = rows[k * trials : (k + 1) * trials]
-        summary[name] = {
-            "trials": trials,
-            "success_rate": float(np.mean([r["tracked"] for r in mine])),
-            "median_max_error": float(np.median([r["max_error"] for r in mine])),
-            "failed_seeds": [r["seed"] for r in mine if not r["tracked"]],
-        }
     return summary

@@ -67,6 +67,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, default=1000.0, help="controller rate [Hz] (1000)")
     p.add_argument("--controller", choices=["lqr", "ct", "both"], default="lqr")
     p.add_argument("--trials", type=int, default=0, help="robustness campaign over N seeds")
+    _campaign_arguments(p)
     p.add_argument("--mass-scale", type=float, default=1.0, help="plant mass error factor")
     p.add_argument("--length-scale", type=float, default=1.0, help="plant length error factor")
     p.add_argument("--noise", type=float, default=0.0, help="measurement noise on q [rad]")
@@ -90,6 +91,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--disturbance-max", type=float, default=10.0, help="|push| <= F N (10)")
     p.add_argument("--rate", type=float, default=1000.0, help="controller rate [Hz] (1000)")
     p.add_argument("--trials", type=int, default=0, help="campaign over N seeds")
+    _campaign_arguments(p)
     p.add_argument("--effort-limit", action="store_true", help="saturate at the URDF effort limits")
     p.add_argument("--out", default="parallel-lqr-track", help="output folder")
     p.add_argument("--html", help="also write a standalone HTML animation (LQR run)")
@@ -191,6 +193,25 @@ def _cmd_robots(args: argparse.Namespace) -> int:
     return 0
 
 
+def _campaign_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--sweep",
+        action="append",
+        default=[],
+        metavar="NAME=LO:HI:N",
+        help="with --trials: sweep an option over N values (repeatable): a robustness map",
+    )
+    p.add_argument(
+        "--scheduler", metavar="ADDRESS", help="with --trials: run on this Dask scheduler"
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, help="with --trials: local processes (all cores)"
+    )
+    p.add_argument(
+        "--resume", action="store_true", help="with --trials: complete the campaign in --out"
+    )
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from parallel_lqr.report import check_report
 
@@ -246,7 +267,7 @@ def _poles(pairs: Any) -> str:
 def _cmd_stabilize(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from parallel_lqr.cases import HoldOptions, hold_campaign, hold_pose
+    from parallel_lqr.cases import HoldOptions, hold_pose
     from parallel_lqr.plotting import plot_errors, save_figure
     from parallel_lqr.preload import holding_equilibrium
     from parallel_lqr.robot import load_robot
@@ -256,6 +277,20 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     reports: dict[str, Any] = {}
+    if args.trials:
+        options = HoldOptions(
+            pose=args.pose,
+            duration=args.duration,
+            seed=args.seed,
+            max_force=args.disturbance_max,
+            rate=args.rate,
+            effort_limit=not args.no_effort_limit,
+            mass_scale=args.mass_scale,
+            length_scale=args.length_scale,
+            noise=args.noise,
+            delay=args.delay,
+        )
+        return _campaign(args, "hold", options, controllers, out, None, "stabilize.json")
     for name in controllers:
         options = HoldOptions(
             pose=args.pose,
@@ -270,9 +305,6 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             noise=args.noise,
             delay=args.delay,
         )
-        if args.trials:
-            reports[name] = hold_campaign(args.robot, options, args.trials, progress=not args.json)
-            continue
         res, report = hold_pose(robot, options, progress=not args.json)
         x_ref = holding_equilibrium(robot, report["pose"]).x
         title = f"{robot.name}: {name.upper()} holding '{report['pose']}'"
@@ -295,16 +327,10 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         for name, rep in reports.items():
-            if args.trials:
-                print(
-                    f"{name}: recovery rate {rep['recovery_rate']:.1%} over {rep['trials']} seeds, "
-                    f"peak error median {rep['max_error']['median']:.3g} rad"
-                )
-            else:
-                print(
-                    f"{name}: recovered={rep['recovered']} max error {rep['max_error']:.3g} rad, "
-                    f"final {rep['final_error']:.2g} rad, max action {rep['max_action']:.4g} N m"
-                )
+            print(
+                f"{name}: recovered={rep['recovered']} max error {rep['max_error']:.3g} rad, "
+                f"final {rep['final_error']:.2g} rad, max action {rep['max_action']:.4g} N m"
+            )
         print(f"wrote {out}/")
     return 0
 
@@ -312,7 +338,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
 def _cmd_track(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from parallel_lqr.cases import TrackOptions, track_campaign, track_run
+    from parallel_lqr.cases import TrackOptions, track_run
     from parallel_lqr.robot import load_robot
 
     robot = load_robot(args.robot)
@@ -325,33 +351,90 @@ def _cmd_track(args: argparse.Namespace) -> int:
     )
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     if args.trials:
-        summary = track_campaign(robot, reference, controllers, options, args.trials)
-    else:
-        summary = track_run(
-            robot,
-            reference,
-            controllers,
-            options,
-            Path(args.out),
-            html=args.html,
-            progress=not args.json,
-        )
+        path = args.trajectory or str(robot.description.path.parent / "throw.npz")
+        return _campaign(args, "track", options, controllers, Path(args.out), path, "track.json")
+    summary = track_run(
+        robot,
+        reference,
+        controllers,
+        options,
+        Path(args.out),
+        html=args.html,
+        progress=not args.json,
+    )
     if args.json:
         print(json.dumps(summary))
     else:
         for name in controllers:
             rep = summary[name]
-            if args.trials:
-                print(f"{name}: success rate {rep['success_rate']:.1%} over {rep['trials']} seeds")
-            else:
-                print(
-                    f"{name}: tracked={rep['tracked']} max error {rep['max_error']:.3g} rad, "
-                    f"final {rep['final_error']:.2g} rad, max action {rep['max_action']:.4g} N m, "
-                    f"diverged at {rep['diverged_at']}"
-                )
-        if not args.trials:
-            print(f"singularity crossings at {summary[controllers[0]]['singularity_crossings']} s")
-            print(f"wrote {args.out}/")
+            print(
+                f"{name}: tracked={rep['tracked']} max error {rep['max_error']:.3g} rad, "
+                f"final {rep['final_error']:.2g} rad, max action {rep['max_action']:.4g} N m, "
+                f"diverged at {rep['diverged_at']}"
+            )
+        print(f"singularity crossings at {summary[controllers[0]]['singularity_crossings']} s")
+        print(f"wrote {args.out}/")
+    return 0
+
+
+def _campaign(
+    args: argparse.Namespace,
+    case: str,
+    options: Any,
+    controllers: list[str],
+    out: Any,
+    reference: str | None,
+    summary_name: str,
+) -> int:
+    """``--trials``: the campaign's CSV (row by row), its map with ``--sweep``, a summary."""
+    from parallel_lqr import campaigns
+    from parallel_lqr.plotting import plot_recovery_map, save_figure
+
+    sweeps = [campaigns.Sweep.parse(text) for text in args.sweep]
+    trials = campaigns.campaign_trials(
+        case, args.robot, options, args.trials, sweeps, controllers, reference
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    table = out / f"{case}_campaign.csv"
+    try:
+        result = campaigns.run_campaign(
+            trials,
+            table,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            resume=args.resume,
+            progress=not args.json,
+        )
+    except campaigns.CampaignInterrupted as exc:
+        print(f"parallel-lqr: {exc}", file=sys.stderr)
+        return 128 + exc.signal_number
+    reports: dict[str, Any] = {}
+    for name in controllers:
+        rep = campaigns.summary(result.rows, name)
+        rep["csv"] = str(table)
+        if sweeps:
+            axes, rates = campaigns.recovery_map(result.rows, sweeps, name)
+            names = [s.name for s in sweeps]
+            fig = plot_recovery_map(
+                axes, rates, names, title=f"{name.upper()}, {case} campaign", trials=args.trials
+            )
+            rep["map"] = {
+                "sweeps": {s.name: list(s.values) for s in sweeps},
+                "rate": rates.tolist(),
+                "files": [str(f) for f in save_figure(fig, out / f"robustness_{name}")],
+            }
+        reports[name] = rep
+    summary = dict(reports[controllers[0]]) if case == "hold" else reports
+    if case == "hold" and len(controllers) > 1:
+        summary["ct"] = reports["ct"]
+    (out / summary_name).write_text(json.dumps(summary, indent=2))
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    key = "recovery_rate" if case == "hold" else "success_rate"
+    for name, rep in reports.items():
+        print(f"{name}: {key.replace('_', ' ')} {rep[key]:.1%} over {rep['trials']} trials")
+    print(f"wrote {table} ({result.ran} trials run now, {len(result.rows)} in the table)")
     return 0
 
 

@@ -102,3 +102,46 @@ def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
     fig.savefig(paths[1])
     _pyplot().close(fig)
     return paths
+
+
+def plot_recovery_map(
+    axes: Sequence[Sequence[float]],
+    rates: np.ndarray,
+    names: Sequence[str],
+    *,
+    title: str = "",
+    trials: int | None = None,
+) -> Figure:
+    """Robustness map: the recovery rate over a grid of one or two swept options.
+
+    ``axes`` and ``rates`` are those of
+    :func:`parallel_lqr.campaigns.recovery_map`; the first sweep runs along x,
+    the second along y.  With more than two sweeps the others are averaged
+    over (the title says so).  Each cell is annotated with its rate.
+    """
+    plt = _pyplot()
+    rates = np.asarray(rates, dtype=float)
+    if rates.ndim > 2:
+        rates = np.nanmean(rates, axis=tuple(range(2, rates.ndim)))
+        title = f"{title} (mean over {', '.join(names[2:])})".strip()
+    grid = rates.reshape(len(axes[0]), -1).T  # rows: second sweep (or one row)
+    xs = list(axes[0])
+    ys = list(axes[1]) if len(axes) > 1 else [0.0]
+    fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(xs), 1.6 + 0.7 * len(ys)))
+    image = ax.imshow(grid, origin="lower", cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            if np.isfinite(grid[i, j]):
+                ax.text(j, i, f"{grid[i, j]:.0%}", ha="center", va="center", fontsize=8)
+    ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
+    ax.set_xlabel(names[0])
+    if len(axes) > 1:
+        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+        ax.set_ylabel(names[1])
+    else:
+        ax.set_yticks([])
+    per = "" if trials is None else f", {trials} seeds per cell"
+    ax.set_title(f"{title}\nrecovery rate{per}".strip(), fontsize=9)
+    fig.colorbar(image, ax=ax, label="recovery rate")
+    fig.tight_layout()
+    return fig

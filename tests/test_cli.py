@@ -161,6 +161,45 @@ def test_stabilize_campaign_reports_the_recovery_rate(capsys, tmp_path):
 
 
 def test_track_campaign_reports_each_controllers_success_rate(capsys, tmp_path):
-    out = run_json(capsys, "track", str(FIVE_BAR), "--trials", "2", "--json")
+    out = run_json(
+        capsys, "track", str(FIVE_BAR), "--trials", "2", "--out", str(tmp_path), "--json"
+    )
     assert out["lqr"]["success_rate"] == 1.0 and out["ct"]["success_rate"] == 0.0
     assert out["ct"]["failed_seeds"] == [0, 1]
+
+
+def test_a_sweep_writes_the_table_and_the_robustness_map(capsys, tmp_path):
+    out = run_json(
+        capsys,
+        "stabilize",
+        str(FIVE_BAR),
+        "--duration",
+        "3",
+        "--trials",
+        "1",
+        "--sweep",
+        "disturbance-max=5:10:2",
+        "--workers",
+        "1",
+        "--out",
+        str(tmp_path),
+        "--json",
+    )
+    assert out["trials"] == 2 and out["map"]["sweeps"] == {"disturbance-max": [5.0, 10.0]}
+    assert out["map"]["rate"] == [1.0, 1.0]
+    assert (tmp_path / "hold_campaign.csv").read_text().count("\n") == 3
+    assert (tmp_path / "robustness_lqr.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_bad_sweep_ends_with_one_line_and_status_2(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "parallel_lqr", "stabilize", str(FIVE_BAR), "--trials", "2"]
+        + ["--sweep", "mass=1:2:2", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "parallel-lqr: error: --sweep mass: not an option of test case A (stabilize); "
+        "sweepable: disturbance-max, mass-scale, length-scale, noise, delay"
+    ]
