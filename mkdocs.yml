@@ -87,6 +87,7 @@ nav:
       - parallel_lqr.description: api/description.md
       - parallel_lqr.joints: api/joints.md
       - parallel_lqr.registry: api/registry.md
+      - parallel_lqr.assembly: api/assembly.md
       - parallel_lqr.robot: api/robot.md
       - parallel_lqr.dynamics: api/dynamics.md
       - parallel_lqr.tangent: api/tangent.md

@@ -71,7 +71,7 @@ def holding_equilibrium(
     if pose is None or isinstance(pose, str):
         name = pose or robot.default_pose_name()
         q = robot.pose(name)
-        if preload is None and name is not None:
+        if preload is None and name in robot.description.poses:
             preload = robot.description.poses[name].preload
     else:
         q = robot.project_configuration(pose)

@@ -37,7 +37,7 @@ def check_report(robot: ParallelRobot | str | Path, pose: str | None = None) -> 
         "n_constraints": robot.n_constraints,
         "constraint_rank": robot.constraint_rank,
         "state_dim": robot.state_dim,
-        "pose": name if name is not None else "zero",
+        "pose": name if name is not None else robot.default_pose_label,
         "configuration": {j: float(q[i]) for i, j in enumerate(robot.configuration_names)},
         "residual": float(np.linalg.norm(robot.residual(q))),
         "singularity_measure": robot.singularity_measure(q),

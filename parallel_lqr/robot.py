@@ -42,6 +42,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
+from parallel_lqr.assembly import solve_assembly
 from parallel_lqr.description import (
     LoopClosureSpec,
     RobotDescription,
@@ -53,6 +54,10 @@ from parallel_lqr.linalg import min_norm_solve, numerical_rank
 
 ASSEMBLY_TOL = 1e-10
 """Residual norm below which a configuration counts as assembled [m, rad]."""
+
+ASSEMBLED_POSE = "assembled"
+"""Name of the pose of a description without poses: an assembled configuration
+found from the URDF zero (:meth:`ParallelRobot.find_assembly`)."""
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 LOCAL = pin.ReferenceFrame.LOCAL
@@ -562,6 +567,65 @@ class ParallelRobot:
             it += 1
         return KinematicsSolution(q, it, norm)
 
+    def closure_residuals(self, q: np.ndarray) -> dict[str, float]:
+        """Residual norm of each loop closure at q, every row counted [m, rad]."""
+        pin.framesForwardKinematics(self.model, self.data, self._check_q(q))
+        full = self._residual_full()
+        return {
+            c.spec.name: float(np.linalg.norm(full[c.rows[0] : c.rows[0] + c.size]))
+            for c in self.closures
+        }
+
+    def find_assembly(
+        self, guess: np.ndarray | None = None, *, restarts: int = 30, seed: int = 0
+    ) -> KinematicsSolution:
+        """An assembled configuration from a poor guess (default: the URDF zero).
+
+        Gauss-Newton first (:meth:`assemble`); where it stalls, damped least
+        squares with restarts (:func:`parallel_lqr.assembly.solve_assembly`),
+        which gets past the stationary points of ||Phi||^2 that a URDF zero
+        often sits on.  Deterministic for a given ``seed``.
+
+        Raises
+        ------
+        AssemblyError
+            When no start reaches :data:`ASSEMBLY_TOL`; the message lists the
+            closures that stay open, with their residuals.
+        """
+        q0 = pin.neutral(self.model) if guess is None else np.array(self._check_q(guess))
+        first = self._gauss_newton(q0, None, 1e-12, 100)
+        if first.residual <= 1e-12:
+            return first
+        start = first.q if first.residual < float(np.linalg.norm(self.residual(q0))) else q0
+        result = solve_assembly(
+            self.residual,
+            self.constraint_jacobian,
+            lambda q, dq: pin.integrate(self.model, q, dq),
+            start,
+            self.nv,
+            restarts=restarts,
+            random_start=lambda rng: random_configuration(self.model, rng),
+            seed=seed,
+        )
+        # polish: a Gauss-Newton pass from the best point found, kept if it helps
+        sol = self._gauss_newton(result.q, None, 1e-12, 50)
+        if sol.residual > result.residual:
+            sol = KinematicsSolution(result.q, 0, result.residual)
+        iterations = first.iterations + result.iterations + sol.iterations
+        if sol.residual > ASSEMBLY_TOL:
+            open_ = sorted(self.closure_residuals(sol.q).items(), key=lambda kv: -kv[1])
+            listed = ", ".join(f"{n} ({r:.3g})" for n, r in open_ if r > ASSEMBLY_TOL)
+            raise AssemblyError(
+                self.description.path,
+                None,
+                f"the loop closures could not be assembled from "
+                f"{'the URDF zero' if guess is None else 'the guess'}: after "
+                f"{result.restarts} restarts of damped least squares the residual stayed at "
+                f"{sol.residual:.3g} (tolerance {ASSEMBLY_TOL:g}); closures still open: {listed}",
+                residual=sol.residual,
+            )
+        return KinematicsSolution(sol.q, iterations, sol.residual)
+
     def project_state(self, x: np.ndarray) -> np.ndarray:
         """Project a state onto X: configuration by Gauss-Newton, then v onto null(J)."""
         q, v = self.split(x)
@@ -578,6 +642,11 @@ class ParallelRobot:
     def default_pose_name(self) -> str | None:
         """The first pose of the description, or None when it has none."""
         return self.pose_names[0] if self.pose_names else None
+
+    @property
+    def default_pose_label(self) -> str:
+        """The default pose's name for reports: :data:`ASSEMBLED_POSE` without poses."""
+        return self.default_pose_name() or ASSEMBLED_POSE
 
     def configuration(
         self, values: dict[str, float | tuple[float, ...]] | None = None
@@ -618,18 +687,24 @@ class ParallelRobot:
     def pose(self, name: str | None = None) -> np.ndarray:
         """The named pose, projected onto the loop closures (cached).
 
-        ``None`` takes the first pose of the description, or the URDF zero
-        configuration (projected) when there is none.
+        ``None`` takes the first pose of the description.  A description
+        without poses has one, :data:`ASSEMBLED_POSE` ("assembled"): an
+        assembled configuration found from the URDF zero by
+        :meth:`find_assembly`.  A pose whose guess Gauss-Newton cannot
+        assemble is handed to :meth:`find_assembly` too.
         """
         if name is None:
             name = self.default_pose_name()
-        if name is None:
-            return self.project_configuration(pin.neutral(self.model))
+        if name is None or (name == ASSEMBLED_POSE and name not in self.description.poses):
+            if ASSEMBLED_POSE not in self._poses:
+                self._poses[ASSEMBLED_POSE] = self.find_assembly().q
+            return self._poses[ASSEMBLED_POSE].copy()
         if name not in self.description.poses:
             raise RobotDescriptionError(
                 self.description.path,
                 "poses",
-                f"no pose named {name!r}; poses are: {', '.join(self.pose_names) or '(none)'}",
+                f"no pose named {name!r}; poses are: "
+                f"{', '.join(self.pose_names) or f'(none: {ASSEMBLED_POSE!r} is found from zero)'}",
             )
         if name not in self._poses:
             values = self.description.poses[name].joints
@@ -648,7 +723,11 @@ class ParallelRobot:
                         f"unknown joint{hint}; joints are: {', '.join(self.joint_names)}",
                     )
             try:
-                self._poses[name] = self.project_configuration(self.configuration(values))
+                guess = self.configuration(values)
+                try:
+                    self._poses[name] = self.project_configuration(guess)
+                except AssemblyError:
+                    self._poses[name] = self.find_assembly(guess).q
             except AssemblyError as exc:
                 raise AssemblyError(
                     self.description.path, f"poses.{name}", exc.reason, exc.residual
@@ -867,8 +946,18 @@ class ParallelRobot:
                     samples.append(self.project_configuration(near, max_iter=50))
                 except AssemblyError:
                     pass
-        if not samples:
-            samples = [self._random_configuration(rng) for _ in range(6)]
+        if not samples:  # nothing assembles by Gauss-Newton: the robust solver, from zero
+            try:
+                q = self.find_assembly(restarts=10).q
+                samples = [q]
+                for _ in range(2):
+                    near = pin.integrate(self.model, q, 0.05 * rng.standard_normal(self.nv))
+                    try:
+                        samples.append(self.project_configuration(near, max_iter=50))
+                    except AssemblyError:
+                        pass
+            except AssemblyError:
+                samples = [self._random_configuration(rng) for _ in range(6)]
         best_rank, best_jac = -1, None
         for q in samples:
             self._kinematics(q)
