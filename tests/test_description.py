@@ -148,7 +148,8 @@ def test_pose_that_cannot_assemble_reports_residual(tmp_path):
     robot = load_robot(write(tmp_path, data))
     with pytest.raises(
         AssemblyError,
-        match=r"poses\.home': the loop closures could not be assembled: the residual stayed at",
+        match=r"poses\.home': the loop closures could not be assembled from the guess: .*"
+        r"the residual stayed at .*closures still open: tip \(",
     ) as info:
         robot.pose("home")
     assert info.value.residual > 0.1
