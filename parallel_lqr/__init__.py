@@ -20,7 +20,7 @@ module's imports (function-local ones included) against this table, so it is
 the reference; modules named here that do not exist yet are placed already.
 
 1. base: errors, version
-2. numerics: linalg, integration, records
+2. numerics: linalg, integration, records, assembly
 3. description: description, joints, sdf, registry, trajectory
 4. robot: robot, tangent, singularities
 5. dynamics: dynamics
