@@ -37,7 +37,12 @@ def _reference(case: Case) -> tuple[Trajectory, str]:
 
 
 def bench_c_export(case: Case, settings: Settings, seed: int = 0) -> dict[str, Any]:
-    """Seconds per call of the exported laws in C, and from Python through cffi."""
+    """Seconds per call of the exported laws in C, and from Python through cffi.
+
+    ``c`` is the best pass of the C loop in each round (the code's own cost) and
+    ``c_mean`` the mean over all passes (what a shared machine gave); the targets
+    are judged on ``c``.
+    """
     robot = case.robot
     rng = np.random.default_rng(seed)
     n = 256 if settings.quick else 4096
@@ -60,12 +65,13 @@ def bench_c_export(case: Case, settings: Settings, seed: int = 0) -> dict[str, A
         ts, xs = samples[law_name]
         with tempfile.TemporaryDirectory(prefix="plqr-bench-") as tmp:
             export_c(ctrl, tmp)
-            c_times = time_c_law(tmp, ts, xs, repeats=passes, rounds=settings.repeats)
+            c_mean, c_best = time_c_law(tmp, ts, xs, repeats=passes, rounds=settings.repeats)
             law = load_compiled(tmp)
         calls = time_python_calls(law, ts, xs, rounds=settings.repeats)
-        medians[law_name] = float(np.median(c_times))
+        medians[law_name] = float(np.median(c_best))
         timings[law_name] = {
-            "c": stats(c_times),
+            "c": stats(c_best),
+            "c_mean": stats(c_mean),
             "cffi_call": stats(calls["cffi"]),
             "compiled_law_call": stats(calls["wrapper"]),
         }

@@ -220,7 +220,8 @@ def _format_c_export(sec: Mapping[str, Any]) -> list[str]:
     for law, title in (("fixed_point", "fixed point"), ("trajectory", "trajectory ")):
         t = sec["timings"][law]
         lines.append(
-            f"  {title}  C {_fmt_t(t['c'])}; from Python: cffi call {_fmt_t(t['cffi_call'])}, "
+            f"  {title}  C {_fmt_t(t['c'])} (best pass; mean {_fmt_t(t['c_mean'])}); "
+            f"from Python: cffi call {_fmt_t(t['cffi_call'])}, "
             f"CompiledLaw {_fmt_t(t['compiled_law_call'])}"
         )
     return lines

@@ -33,7 +33,7 @@ int main(int argc, char **argv)
 {{
     FILE *f;
     long n, r, i, k;
-    double *samples, u[{P}_NU], sink = 0.0, elapsed;
+    double *samples, u[{P}_NU], sink = 0.0, total = 0.0, best = -1.0, pass;
     struct timespec a, b;
     if (argc != 4) return 2;
     n = atol(argv[2]);
@@ -47,15 +47,18 @@ int main(int argc, char **argv)
         {p}_control(samples[i * ({P}_NX + 1)], samples + i * ({P}_NX + 1) + 1, u);
         sink += u[0];
     }}
-    clock_gettime(CLOCK_MONOTONIC, &a);
-    for (k = 0; k < r; ++k)
+    for (k = 0; k < r; ++k) {{ /* each pass timed alone: the best one is not preempted */
+        clock_gettime(CLOCK_MONOTONIC, &a);
         for (i = 0; i < n; ++i) {{
             {p}_control(samples[i * ({P}_NX + 1)], samples + i * ({P}_NX + 1) + 1, u);
             sink += u[0];
         }}
-    clock_gettime(CLOCK_MONOTONIC, &b);
-    elapsed = (double)(b.tv_sec - a.tv_sec) * 1e9 + (double)(b.tv_nsec - a.tv_nsec);
-    printf("%.6f %.17g\n", elapsed / ((double)n * (double)r), sink);
+        clock_gettime(CLOCK_MONOTONIC, &b);
+        pass = (double)(b.tv_sec - a.tv_sec) * 1e9 + (double)(b.tv_nsec - a.tv_nsec);
+        total += pass;
+        if (best < 0.0 || pass < best) best = pass;
+    }}
+    printf("%.6f %.6f %.17g\n", total / ((double)n * (double)r), best / (double)n, sink);
     free(samples);
     return 0;
 }}
@@ -70,8 +73,12 @@ def time_c_law(
     repeats: int = 200,
     rounds: int = 1,
     prefix: str = "plqr",
-) -> np.ndarray:
-    """Seconds per ``<prefix>_control`` call, measured by a compiled C loop, one per round.
+) -> tuple[np.ndarray, np.ndarray]:
+    """Seconds per ``<prefix>_control`` call, measured by a compiled C loop.
+
+    Returns two arrays with one figure per round: the mean over all passes, and the
+    best pass (the cost of the code itself when the machine is shared: a pass of a
+    few hundred microseconds that no other process interrupted).
 
     Parameters
     ----------
@@ -92,7 +99,7 @@ def time_c_law(
     if states.ndim != 2 or states.shape[1] != nx or len(times) != states.shape[0]:
         raise ExportError(f"timing samples: expected (n,) times and (n, {nx}) states")
     table = np.ascontiguousarray(np.column_stack([np.asarray(times, dtype=float), states]))
-    out = []
+    mean, best = [], []
     with tempfile.TemporaryDirectory(prefix="plqr-timing-") as tmp:
         tmp_path = Path(tmp)
         main = tmp_path / "timing_main.c"
@@ -116,8 +123,10 @@ def time_c_law(
                 raise ExportError(
                     f"the timing loop failed (exit {proc.returncode}): {proc.stderr.strip()}"
                 )
-            out.append(1e-9 * float(proc.stdout.split()[0]))
-    return np.array(out)
+            fields = proc.stdout.split()
+            mean.append(1e-9 * float(fields[0]))
+            best.append(1e-9 * float(fields[1]))
+    return np.array(mean), np.array(best)
 
 
 def time_python_calls(
