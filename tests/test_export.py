@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -231,6 +232,34 @@ def test_source_needs_only_math_h_and_holds_no_mutable_state(tracking, tmp_path)
             if re.match(r"\s*static (int|void|double) ", line):
                 assert "(" in line, line  # a function, not a variable
     assert not re.search(r"\b(malloc|calloc|realloc|free|printf)\b", source)
+
+
+def test_generated_code_is_clean_under_strict_warnings_and_as_cpp(tracking, coupled, tmp_path):
+    eq = holding_equilibrium(coupled, "rest")
+    ball = TrajectoryLQR(coupled, Trajectory.constant(eq.x, eq.u, 0.02, 0.01))
+    for name, law in (("five_bar", tracking), ("ball", ball)):
+        export = export_c(law, tmp_path / name)
+        strict = ("-Wextra", "-pedantic", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes")
+        compile_c([export.source], tmp_path / f"{name}.o", shared=False, extra=("-c", *strict))
+        if shutil.which("c++") is None:
+            continue  # the C++ check needs a C++ compiler; the C one ran above
+        cpp = subprocess.run(
+            [
+                "c++",
+                "-x",
+                "c++",
+                "-std=c++11",
+                "-Wall",
+                "-Werror",
+                "-c",
+                str(export.source),
+                "-o",
+                str(tmp_path / f"{name}_cpp.o"),
+            ],
+            capture_output=True,
+            text=True,
+        )
+        assert cpp.returncode == 0, cpp.stderr
 
 
 def test_numbers_are_written_exactly(tracking, tmp_path):
