@@ -565,7 +565,6 @@ class TrajectoryLQR:
         self._vector = robot.nq == robot.nv
         rows = np.hstack([reference.states, reference.actions, g_all.reshape(n_knots, nu * ndx)])
         self._rows, self._drows = rows, np.diff(rows, axis=0)
-        self._gains, self._dg = g_all, np.diff(g_all, axis=0)  # read by parallel_lqr.export
         self._blend = np.empty(rows.shape[1])
         self._x0 = self._blend[:nx]
         self._u0 = self._blend[nx : nx + nu]
