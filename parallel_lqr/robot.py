@@ -258,6 +258,22 @@ class ParallelRobot:
         n = self.nv
         return np.concatenate([pin.integrate(self.model, q, dx[:n]), v + dx[n:]])
 
+    def state_integrate_jacobians(
+        self, x: np.ndarray, dx: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Jacobians of x (+) dx with respect to x and to dx, in tangent coordinates.
+
+        Both are (2 nv x 2 nv): Pinocchio's ``dIntegrate`` in the configuration
+        block, the identity in the velocity block (vector addition).
+        """
+        q, _ = self.split(x)
+        n = self.nv
+        dx = np.asarray(dx, dtype=float)
+        d_x, d_dx = np.eye(2 * n), np.eye(2 * n)
+        d_x[:n, :n] = pin.dIntegrate(self.model, q, dx[:n], pin.ArgumentPosition.ARG0)
+        d_dx[:n, :n] = pin.dIntegrate(self.model, q, dx[:n], pin.ArgumentPosition.ARG1)
+        return d_x, d_dx
+
     def state_interpolate(self, x0: np.ndarray, x1: np.ndarray, s: float) -> np.ndarray:
         """The state a fraction s in [0, 1] of the way from x0 to x1 (geodesic in q)."""
         q0, v0 = self.split(x0)
@@ -593,13 +609,26 @@ class ParallelRobot:
             closures that stay open, with their residuals.
         """
         q0 = pin.neutral(self.model) if guess is None else np.array(self._check_q(guess))
+
+        # every row, not only the independent ones: those are chosen on assembled samples,
+        # which a model that Gauss-Newton cannot assemble did not provide
+        def residual_all(q: np.ndarray) -> np.ndarray:
+            pin.framesForwardKinematics(self.model, self.data, q)
+            return self._residual_full()
+
+        def jacobian_all(q: np.ndarray) -> np.ndarray:
+            self._kinematics(q)
+            return self._phi_q_full()
+
         first = self._gauss_newton(q0, None, 1e-12, 100)
-        if first.residual <= 1e-12:
-            return first
-        start = first.q if first.residual < float(np.linalg.norm(self.residual(q0))) else q0
+        first_full = float(np.linalg.norm(residual_all(first.q)))
+        if first_full <= ASSEMBLY_TOL:
+            return KinematicsSolution(first.q, first.iterations, first_full)
+        start = first.q if first_full < float(np.linalg.norm(residual_all(q0))) else q0
+
         result = solve_assembly(
-            self.residual,
-            self.constraint_jacobian,
+            residual_all,
+            jacobian_all,
             lambda q, dq: pin.integrate(self.model, q, dq),
             start,
             self.nv,
@@ -609,8 +638,11 @@ class ParallelRobot:
         )
         # polish: a Gauss-Newton pass from the best point found, kept if it helps
         sol = self._gauss_newton(result.q, None, 1e-12, 50)
-        if sol.residual > result.residual:
+        full = float(np.linalg.norm(residual_all(sol.q)))
+        if full > result.residual:
             sol = KinematicsSolution(result.q, 0, result.residual)
+        else:
+            sol = KinematicsSolution(sol.q, sol.iterations, full)
         iterations = first.iterations + result.iterations + sol.iterations
         if sol.residual > ASSEMBLY_TOL:
             open_ = sorted(self.closure_residuals(sol.q).items(), key=lambda kv: -kv[1])

@@ -342,11 +342,51 @@ def test_integrate_moves_a_ball_joint_robot_along_its_retraction(ball_robot):
     assert np.abs(energy - energy[0]).max() < 1e-6 * max(1.0, abs(energy[0]))
 
 
-def test_single_shooting_refuses_a_robot_with_quaternions(ball_robot):
+def test_ball_joint_sensitivities_match_finite_differences_along_the_retraction(ball_robot):
+    """Tangent sensitivities (2 nv rows) against central differences of x (-) x_ref."""
+    rng = np.random.default_rng(12)
     x0 = ball_state(ball_robot)
-    with pytest.raises(TrajectoryError, match=r"needs nq = nv.*nq 6, nv 5"):
-        P.plan_shooting(ball_robot, x0, [], 0.1, 2, dt=0.05)
-    du = np.zeros((3, 1, 2))
-    profile = P.TorqueProfile([0.0, 0.1], np.zeros((2, 1)))
-    with pytest.raises(TrajectoryError, match="need nq = nv"):
-        P.integrate_with_sensitivities(ball_robot, x0, profile, 0.1, 0.05, du)
+    times = np.linspace(0.0, 0.2, 3)
+    values = 0.2 * rng.standard_normal((3, 1))
+    dt = 5e-3
+    grid = dt * np.arange(41)
+    du = np.column_stack([np.interp(grid, times, np.eye(3)[m]) for m in range(3)])[:, None, :]
+    profile = P.TorqueProfile(times, values)
+    rollout, sens = P.integrate_with_sensitivities(ball_robot, x0, profile, 0.2, dt, du)
+    assert sens.shape == (41, 2 * ball_robot.nv, 3)
+    h = 1e-4
+    for j in range(3):
+        step = np.zeros((3, 1))
+        step[j] = h
+        plus = P.integrate(ball_robot, x0, P.TorqueProfile(times, values + step), 0.2, dt)
+        minus = P.integrate(ball_robot, x0, P.TorqueProfile(times, values - step), 0.2, dt)
+        fd = np.array(
+            [
+                ball_robot.state_difference(m, p) / (2 * h)
+                for m, p in zip(minus.states, plus.states, strict=True)
+            ]
+        )
+        assert np.abs(sens[:, :, j] - fd).max() < 1e-6 * max(1.0, np.abs(fd).max())
+    f_x = ball_robot.state_constraint_jacobian(rollout.states[-1])
+    assert np.abs(f_x @ sens[-1]).max() < 1e-9
+
+
+def test_single_shooting_plans_on_a_robot_with_ball_joints():
+    """The coupled RSSR (two balls) is driven to a rocker tip position by shooting: the
+    rocker turned 0.1 rad about its pivot (0.5, 0.7, 0) m (length 0.3 m)."""
+    robot = load_robot(ROOT / "tests" / "data" / "rssr" / "rssr_coupled.yaml")
+    x0 = robot.state(robot.pose("rest"))
+    target = np.array([0.5 + 0.3 * np.sin(0.1), 0.7 - 0.3 * np.cos(0.1), 0.0])
+    goal = P.FrameGoal(frame="rod_end", time=0.3, position=tuple(target), position_tol=1e-3)
+    plan = P.plan_shooting(robot, x0, [goal], 0.3, 4, bound=2.0, dt=0.01, max_iterations=30)
+    reached = robot.frame_position("rod_end", plan.trajectory.states[-1, : robot.nq])
+    assert np.linalg.norm(reached - target) < 2e-3
+    quat = plan.trajectory.states[:, 1:5]
+    assert np.abs(np.linalg.norm(quat, axis=1) - 1).max() < 1e-12
+
+
+def test_joint_range_refuses_a_ball_joint(ball_robot):
+    x0 = ball_state(ball_robot)
+    rollout = P.integrate(ball_robot, x0, P.TorqueProfile([0.0, 0.1], np.zeros((2, 1))), 0.1)
+    with pytest.raises(TrajectoryError, match="'ball_a' is a ball joint"):
+        P.JointRange("ball_a", -1.0, 1.0).residuals(ball_robot, rollout)

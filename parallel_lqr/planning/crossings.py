@@ -41,14 +41,21 @@ def singularity_crossings(robot: ParallelRobot, trajectory: Trajectory | Rollout
 
 
 def sign_gradients(robot: ParallelRobot, states: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    """d(det Phi_r)/dq at each state (N, nq), by central differences."""
-    nq = robot.nq
-    out = np.empty((states.shape[0], nq))
-    eye = np.eye(nq)
+    """d(det Phi_r)/dq at each state (N, nv), by central differences in tangent coordinates.
+
+    The perturbations are q (+) h e_i (Pinocchio's ``integrate``), so the
+    gradient pairs with tangent sensitivities, ball joints included.
+    """
+    nq, nv = robot.nq, robot.nv
+    out = np.empty((states.shape[0], nv))
+    eye = np.eye(nv)
+    vector = nq == nv
     for k, x in enumerate(states):
         q = x[:nq]
-        for i in range(nq):
-            out[k, i] = (
-                robot.singularity_sign(q + h * eye[i]) - robot.singularity_sign(q - h * eye[i])
-            ) / (2 * h)
+        for i in range(nv):
+            if vector:
+                plus, minus = q + h * eye[i], q - h * eye[i]
+            else:
+                plus, minus = robot.integrate(q, h * eye[i]), robot.integrate(q, -h * eye[i])
+            out[k, i] = (robot.singularity_sign(plus) - robot.singularity_sign(minus)) / (2 * h)
     return out

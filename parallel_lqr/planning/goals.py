@@ -192,9 +192,15 @@ class JointRange:
                 f"JointRange: unknown joint {self.joint!r}; joints are: "
                 f"{', '.join(robot.joint_names)}"
             )
+        joint = robot.model.joints[robot.model.getJointId(self.joint)]
+        if joint.nq != 1:
+            raise TrajectoryError(
+                f"JointRange: {self.joint!r} is a ball joint; a range needs a joint with "
+                "one coordinate (revolute or prismatic)"
+            )
         if rollout.diverged:
             return np.array([DIVERGED])
-        idx = robot.model.joints[robot.model.getJointId(self.joint)].idx_q
+        idx = joint.idx_q
         t = rollout.times
         start = t[0] if self.start is None else self.start
         stop = t[-1] if self.stop is None else self.stop

@@ -15,7 +15,8 @@ its own derivative (:func:`projection_derivative`).
 
 With ball joints (quaternions in q, nq != nv) :func:`integrate` moves the stages
 along the robot's retraction (:meth:`ParallelRobot.state_integrate`), as the
-simulator does; the sensitivities, written in coordinates, need nq = nv.
+simulator does, and the sensitivities through Pinocchio's ``dIntegrate``
+(:func:`_lie_rk4_step`), in tangent coordinates (2 nv rows).
 """
 
 from __future__ import annotations
@@ -170,24 +171,20 @@ def integrate_with_sensitivities(
     Returns
     -------
     rollout, sensitivities
-        The rollout, and X_k = dx_k/dp (N', nx, P), tangent to the state
-        manifold (F_x X_k = 0); N' < N when the rollout diverged.
+        The rollout, and X_k = dx_k/dp (N', 2 nv, P) in tangent
+        coordinates, tangent to the state manifold (F_x X_k = 0); N' < N when
+        the rollout diverged.  With ball joints the RK4 stages and their
+        derivatives go through Pinocchio's ``integrate`` and ``dIntegrate``.
 
     Raises
     ------
     TrajectoryError
-        When ``duration`` is not a multiple of ``dt``, ``du_dp`` has the wrong
-        shape, or the configuration holds quaternions (nq != nv).
+        When ``duration`` is not a multiple of ``dt`` or ``du_dp`` has the
+        wrong shape.
     DynamicsError
         When ``x_start`` has the wrong shape or is off the state manifold.
     """
     check_grid(duration, dt, "duration")
-    if robot.nq != robot.nv:
-        raise TrajectoryError(
-            f"{robot.name}: the shooting sensitivities are written in coordinates and need "
-            f"nq = nv, but the configuration has quaternions (nq {robot.nq}, nv {robot.nv}); "
-            "integrate() works on it"
-        )
     n = int(round(duration / dt)) + 1
     if du_dp.ndim != 3 or du_dp.shape[:2] != (n, robot.nu):
         raise TrajectoryError(
@@ -223,7 +220,8 @@ def _rollout(
     dyn = dynamics_of(robot)
     x = np.asarray(x_start, dtype=float)
     states[0], signs[0] = x, robot.singularity_sign(x[:nq])
-    sens = None if du_dp is None else np.zeros((n + 1, nx, du_dp.shape[2]))
+    ndx = 2 * robot.nv
+    sens = None if du_dp is None else np.zeros((n + 1, ndx, du_dp.shape[2]))
     # quaternions (ball joints): stages move along the retraction, as in the simulator
     add = robot.state_integrate if robot.nq != robot.nv else None
     for k in range(n):
@@ -231,6 +229,12 @@ def _rollout(
         try:
             if sens is None:
                 x = rk4_step(lambda s, y, u=u: dyn.g(y, _stage(u, s, dt)), 0.0, x, dt, add)
+            elif add is not None:
+                b = (du_dp[k], 0.5 * (du_dp[k] + du_dp[k + 1]), du_dp[k + 1])
+                x, tangent = _lie_rk4_step(robot, dyn, x, sens[k], u, b, dt)
+                z = np.concatenate([x, tangent.ravel()])
+                shape = tangent.shape
+                nx_z = nx
             else:
                 b = (du_dp[k], 0.5 * (du_dp[k] + du_dp[k + 1]), du_dp[k + 1])
                 shape = sens[k].shape
@@ -242,11 +246,12 @@ def _rollout(
 
                 z = rk4_step(variational, 0.0, np.concatenate([x, sens[k].ravel()]), dt)
                 x = z[:nx]
+                nx_z = nx
             if not np.all(np.isfinite(x)):
                 raise FloatingPointError
             x = robot.project_state(x)
             if sens is not None:
-                sens[k + 1] = projection_derivative(robot, x) @ z[nx:].reshape(shape)
+                sens[k + 1] = projection_derivative(robot, x) @ z[nx_z:].reshape(shape)
         except (AssemblyError, FloatingPointError, np.linalg.LinAlgError):
             m = k + 1
             rollout = Rollout(times[:m], states[:m], actions[:m], signs[:m], diverged=True)
@@ -254,6 +259,39 @@ def _rollout(
         states[k + 1] = x
         signs[k + 1] = robot.singularity_sign(x[:nq])
     return Rollout(times, states, actions, signs), sens
+
+
+def _lie_rk4_step(
+    robot: ParallelRobot,
+    dyn,
+    x: np.ndarray,
+    sens: np.ndarray,
+    u: tuple,
+    b: tuple,
+    h: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One RK4 step on the Lie group (stages through x (+) dx) and its derivative.
+
+    With y = x (+) w, dy = D_x dx + D_w dw (Pinocchio's ``dIntegrate``, in
+    tangent coordinates), so the sensitivities (2 nv x P) follow each stage:
+    K_i = g_x(y_i) Y_i + g_u(y_i) B_i, Y_i = D_x X + D_w c_i h K_(i-1).
+    """
+    stages = ((0.0, 0), (0.5 * h, 1), (0.5 * h, 1), (h, 2))
+    ks, dks = [], []
+    y, dy = x, sens
+    for i, (c, which) in enumerate(stages):
+        if i:
+            w = c * ks[-1]
+            y = robot.state_integrate(x, w)
+            d_x, d_w = robot.state_integrate_jacobians(x, w)
+            dy = d_x @ sens + d_w @ (c * dks[-1])
+        lin = dyn.derivatives(y, u[which])
+        ks.append(lin.xdot)
+        dks.append(lin.g_x @ dy + lin.g_u @ b[which])
+    w = (h / 6.0) * (ks[0] + 2 * ks[1] + 2 * ks[2] + ks[3])
+    dw = (h / 6.0) * (dks[0] + 2 * dks[1] + 2 * dks[2] + dks[3])
+    d_x, d_w = robot.state_integrate_jacobians(x, w)
+    return robot.state_integrate(x, w), d_x @ sens + d_w @ dw
 
 
 def projection_derivative(robot: ParallelRobot, x: np.ndarray) -> np.ndarray:

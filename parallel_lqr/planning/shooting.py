@@ -167,19 +167,12 @@ def plan_shooting(
     Raises
     ------
     TrajectoryError
-        For inconsistent sizes, steps or bounds, a robot with quaternions in its
-        configuration (nq != nv), and when scipy fails.
+        For inconsistent sizes, steps or bounds, and when scipy fails.
     DynamicsError
         When ``x_start`` has the wrong shape or is off the state manifold.
     """
     started = time.perf_counter()
     x_start = check_state(robot, x_start)
-    if robot.nq != robot.nv:
-        raise TrajectoryError(
-            f"{robot.name}: single shooting needs nq = nv (its sensitivities and goal "
-            f"derivatives are written in coordinates); this configuration has quaternions "
-            f"(nq {robot.nq}, nv {robot.nv})"
-        )
     if duration <= 0:
         raise TrajectoryError(f"duration must be positive, got {duration} s")
     if n_knots < 2:
@@ -270,11 +263,20 @@ def plan_shooting(
             for j in range(n_par):
                 dx = sens[:, :, j]
                 eps = 1e-6 / max(1.0, float(np.abs(dx).max()))
+                if robot.nq == robot.nv:
+                    moved = rollout.states + eps * dx
+                else:  # tangent sensitivities move the states along the retraction
+                    moved = np.array(
+                        [
+                            robot.state_integrate(x, eps * d)
+                            for x, d in zip(rollout.states, dx, strict=True)
+                        ]
+                    )
                 perturbed = Rollout(
                     rollout.times,
-                    rollout.states + eps * dx,
+                    moved,
                     rollout.actions + eps * du[:m, :, j],
-                    rollout.signs + eps * np.einsum("ki,ki->k", ds, dx[:, : robot.nq]),
+                    rollout.signs + eps * np.einsum("ki,ki->k", ds, dx[:, : robot.nv]),
                 )
                 jac[:, j] = (goal_residuals(perturbed) - r0) / eps
         return np.vstack([jac, sqrt_w * np.eye(n_par)])
