@@ -174,6 +174,7 @@ class ParallelRobot:
         self.closures = self._add_closure_frames()
         self.data = self.model.createData()
         self.n_constraints = sum(c.size for c in self.closures)
+        self._from_zero: KinematicsSolution | AssemblyError | None = None
         self.rows, self.constraint_rank = self._select_rows()
         self._state_rows = np.concatenate([self.rows, self.n_constraints + self.rows])
         self._split_at, self._x_shape = self.model.nq, (self.model.nq + self.model.nv,)
@@ -658,6 +659,19 @@ class ParallelRobot:
             )
         return KinematicsSolution(sol.q, iterations, sol.residual)
 
+    def _zero_assembly(self) -> KinematicsSolution:
+        """:meth:`find_assembly` from the URDF zero, computed once (its failure too)."""
+        cached = self._from_zero
+        if cached is None:
+            try:
+                cached = self.find_assembly()
+            except AssemblyError as exc:
+                cached = exc
+            self._from_zero = cached
+        if isinstance(cached, AssemblyError):
+            raise cached
+        return cached
+
     def project_state(self, x: np.ndarray) -> np.ndarray:
         """Project a state onto X: configuration by Gauss-Newton, then v onto null(J)."""
         q, v = self.split(x)
@@ -728,9 +742,7 @@ class ParallelRobot:
         if name is None:
             name = self.default_pose_name()
         if name is None or (name == ASSEMBLED_POSE and name not in self.description.poses):
-            if ASSEMBLED_POSE not in self._poses:
-                self._poses[ASSEMBLED_POSE] = self.find_assembly().q
-            return self._poses[ASSEMBLED_POSE].copy()
+            return self._zero_assembly().q.copy()
         if name not in self.description.poses:
             raise RobotDescriptionError(
                 self.description.path,
@@ -980,7 +992,7 @@ class ParallelRobot:
                     pass
         if not samples:  # nothing assembles by Gauss-Newton: the robust solver, from zero
             try:
-                q = self.find_assembly(restarts=10).q
+                q = self._zero_assembly().q
                 samples = [q]
                 for _ in range(2):
                     near = pin.integrate(self.model, q, 0.05 * rng.standard_normal(self.nv))
@@ -988,7 +1000,7 @@ class ParallelRobot:
                         samples.append(self.project_configuration(near, max_iter=50))
                     except AssemblyError:
                         pass
-            except AssemblyError:
+            except AssemblyError:  # reported by pose() when it is asked for
                 samples = [self._random_configuration(rng) for _ in range(6)]
         best_rank, best_jac = -1, None
         for q in samples:

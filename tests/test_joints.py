@@ -342,3 +342,30 @@ def test_trajectory_lqr_on_a_held_ball_pose_tends_to_the_fixed_point_gain(couple
     np.testing.assert_allclose(traj.result.G[0], fixed.result.G, rtol=1e-3, atol=1e-6)
     x = coupled.state_integrate(eq.x, 1e-6 * fixed.result.U[:, 0])
     np.testing.assert_allclose(traj(x, 0.0), fixed(x), rtol=1e-3, atol=1e-9)
+
+
+# ------------------------------------------------------- the planar reference
+@pytest.mark.parametrize("pose", ["home", "upright"])
+def test_five_bar_with_a_ball_forearm_has_the_planar_modes_plus_an_idle_spin(pose):
+    """Same holding action, same E, and open-loop poles = the planar five-bar's + {0, 0}."""
+    from parallel_lqr.lqr import tangent_linearization
+    from parallel_lqr.preload import holding_equilibrium
+
+    root = Path(__file__).resolve().parents[1] / "robots" / "five_bar"
+    planar, ball = load_robot(root / "five_bar.yaml"), load_robot(root / "five_bar_ball.yaml")
+    assert (ball.nq, ball.nv, ball.constraint_rank, ball.state_dim) == (7, 6, 3, 6)
+    eq_p, eq_b = holding_equilibrium(planar, pose), holding_equilibrium(ball, pose)
+    np.testing.assert_allclose(eq_b.u, eq_p.u, atol=1e-9)
+    e_p = planar.frame_position("end_effector", eq_p.x[: planar.nq])
+    np.testing.assert_allclose(
+        ball.frame_position("end_effector", eq_b.x[: ball.nq]), e_p, atol=1e-12
+    )
+    a_p = tangent_linearization(planar, eq_p.x, eq_p.u)[0]
+    a_b = tangent_linearization(ball, eq_b.x, eq_b.u)[0]
+    expected = np.concatenate([np.linalg.eigvals(a_p), [0.0, 0.0]])
+    got = np.linalg.eigvals(a_b)
+
+    def ordered(values):  # by real part rounded, then imaginary part: robust to 1e-13 noise
+        return values[np.lexsort((values.imag, np.round(values.real, 6)))]
+
+    np.testing.assert_allclose(ordered(got), ordered(expected), atol=1e-6)
