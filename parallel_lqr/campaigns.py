@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from parallel_lqr.cases import HoldOptions, TrackOptions, hold_pose, track_reference
+from parallel_lqr.cases import HoldOptions, TrackOptions, hold_run, track_run
 from parallel_lqr.errors import ParallelLQRError
 from parallel_lqr.robot import ParallelRobot, load_robot
 from parallel_lqr.trajectory import Trajectory
@@ -285,7 +285,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
             options = replace(
                 trial.options, controller=trial.controller, seed=trial.seed, **changes
             )
-            _, report = hold_pose(robot, options)
+            report = hold_run(robot, options)
             outcome = {"recovered": bool(_report_value(report, "recovered"))}
         else:
             changes = {TRACK_SWEEPS[name]: value for name, value in values.items()}
@@ -298,7 +298,8 @@ def run_trial(trial: Trial) -> dict[str, Any]:
             if trial.controller == "lqr":
                 from_cache = ("lqr", trial.robot, trial.reference)
                 lqr = _cached(from_cache, lambda: _trajectory_lqr(robot, reference))
-            _, report = track_reference(robot, reference, trial.controller, options, lqr=lqr)
+            options = replace(options, controller=trial.controller)
+            report = track_run(robot, reference, options, lqr=lqr)
             outcome = {"tracked": bool(_report_value(report, "tracked"))}
     row: dict[str, Any] = {
         "index": trial.index,

@@ -1,20 +1,27 @@
-"""The paper's test cases as functions: A, holding a load at a pose under pushes.
+"""The paper's test cases as functions: A, holding a load at a pose under pushes, and
+B, tracking a reference across singularities under pushes.
 
-Each returns the simulation record and a JSON-ready report, so the command
-line, the demo and a user's script share one implementation.
+:func:`hold_run` and :func:`track_run` run one case with one controller and
+return a typed record (:class:`HoldReport`, :class:`TrackReport`, with
+``to_dict()`` for JSON); given an output folder they also write the run's
+files.  The command line, the demo, the campaigns (:mod:`parallel_lqr.campaigns`)
+and a user's script all go through them.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from parallel_lqr.ct import ComputedTorque
-from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.dynamics import Equilibrium
+from parallel_lqr.errors import ControllerError
+from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
 from parallel_lqr.plant import PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import ParallelRobot
@@ -25,13 +32,21 @@ from parallel_lqr.simulation import (
     paper_disturbances,
     simulate,
 )
+from parallel_lqr.trajectory import Trajectory
+
+CONTROLLERS = ("lqr", "ct")
+"""The controllers of the test cases: the tangent-space LQR and computed torque."""
 
 RECOVERY_TOL = 1e-2
 """Joint error [rad] that must be regained before each next push (and 1e-3 at the end)."""
 
 FINAL_TOL = 1e-3
 
+TRACK_TOL = 1e-2
+"""Final joint error [rad] below which a tracking run counts as tracked."""
 
+
+# ------------------------------------------------------------------ case A
 @dataclass(frozen=True)
 class HoldOptions:
     """Settings of test case A (paper Section VI-A); the defaults reproduce it.
@@ -82,20 +97,124 @@ class HoldOptions:
     delay: int = 0
 
 
-def hold_pose(
-    robot: ParallelRobot, options: HoldOptions = HoldOptions(), *, progress: bool = False
-) -> tuple[SimulationResult, dict[str, Any]]:
-    """Run test case A: hold the pose with the chosen controller under the pushes."""
+@dataclass(frozen=True)
+class HoldReport:
+    """The outcome of one run of test case A (:func:`hold_run`).
+
+    Attributes
+    ----------
+    result:
+        The simulation record.
+    equilibrium:
+        The held equilibrium (state and holding action, preload included).
+    options:
+        The settings of the run.
+    pose:
+        Name of the held pose.
+    rest:
+        The state recovery is judged against: the equilibrium's, or with a
+        model error the state the closed loop settles at without pushes.
+    recovered:
+        Back under :data:`RECOVERY_TOL` before each next push and under
+        :data:`FINAL_TOL` at the end, without divergence.
+    max_error, final_error:
+        Largest and final joint error from ``rest`` [rad].
+    max_action, max_commanded_action:
+        Largest applied and asked-for actuator effort [N m].
+    saturated:
+        Whether the actuators saturated.
+    max_residual:
+        Largest loop-closure drift of one control period.
+    offset:
+        Largest joint offset of ``rest`` from the equilibrium [rad].
+    files:
+        The files written, if any.
+    """
+
+    result: SimulationResult
+    equilibrium: Equilibrium
+    options: HoldOptions
+    pose: str
+    rest: np.ndarray
+    recovered: bool
+    max_error: float
+    final_error: float
+    max_action: float
+    max_commanded_action: float
+    saturated: bool
+    max_residual: float
+    offset: float
+    files: tuple[Path, ...] = ()
+
+    @property
+    def controller(self) -> str:
+        return self.options.controller
+
+    @property
+    def diverged_at(self) -> float | None:
+        """Time the run diverged [s], or None."""
+        return self.result.diverged_at
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (what ``parallel-lqr stabilize --json`` prints)."""
+        out: dict[str, Any] = {
+            "recovered": self.recovered,
+            "max_error": self.max_error,
+            "final_error": self.final_error,
+            "max_action": self.max_action,
+            "max_commanded_action": self.max_commanded_action,
+            "saturated": self.saturated,
+            "max_residual": self.max_residual,
+            "disturbances": _pushes(self.result.disturbances),
+            "diverged_at": self.result.diverged_at,
+            "offset": self.offset,
+            "controller": self.controller,
+            "pose": self.pose,
+            "rate": self.options.rate,
+            "seed": self.options.seed,
+            "u0": self.equilibrium.u.tolist(),
+            "preload": self.equilibrium.preload.tolist(),
+        }
+        if self.files:
+            out["files"] = [str(f) for f in self.files]
+        return out
+
+
+def hold_run(
+    robot: ParallelRobot,
+    options: HoldOptions = HoldOptions(),
+    out: str | Path | None = None,
+    *,
+    stem: str | None = None,
+    html: str | Path | None = None,
+    progress: bool = False,
+) -> HoldReport:
+    """Run test case A: hold the pose with the chosen controller under the pushes.
+
+    Parameters
+    ----------
+    robot:
+        The controller's model (and the plant, unless the options scale it).
+    options:
+        The settings; the defaults are the paper's.
+    out:
+        Folder for the files: the error plot (``.png``, ``.svg``) and the run
+        (``.npz``, ``.csv``), named ``stem`` (default ``hold_<controller>``);
+        nothing is written when ``None``.
+    html:
+        Also write a standalone HTML animation of the run to this file.
+    progress:
+        Show a progress bar.
+    """
+    _check_controller(options.controller)
     pose = options.pose or (
         "upright" if "upright" in robot.pose_names else robot.default_pose_name()
     )
     eq = holding_equilibrium(robot, pose)
     if options.controller == "lqr":
         ctrl: Any = FixedPointLQR(robot, eq)
-    elif options.controller == "ct":
-        ctrl = ComputedTorque(robot, eq.x)
     else:
-        raise ValueError(f"controller must be 'lqr' or 'ct', got {options.controller!r}")
+        ctrl = ComputedTorque(robot, eq.x)
     pushes = paper_disturbances(
         options.duration,
         seed=options.seed,
@@ -128,26 +247,44 @@ def hold_pose(
         # against that rest state, found by the same closed loop without pushes
         settle = simulate(robot, ctrl, eq.x, 5.0, SimulationOptions(rate=options.rate), plant=plant)
         rest = settle.states[-1]
-    report = hold_report(robot, res, rest, pushes)
-    report["offset"] = float(np.abs(rest[: robot.nq] - eq.x[: robot.nq]).max())
-    report.update(
-        controller=options.controller,
-        pose=pose,
-        rate=options.rate,
-        seed=options.seed,
-        u0=eq.u.tolist(),
-        preload=eq.preload.tolist(),
+    score = score_hold(robot, res, rest, pushes)
+    report = HoldReport(
+        result=res,
+        equilibrium=eq,
+        options=options,
+        pose=str(pose),
+        rest=rest,
+        recovered=score["recovered"],
+        max_error=score["max_error"],
+        final_error=score["final_error"],
+        max_action=score["max_action"],
+        max_commanded_action=score["max_commanded_action"],
+        saturated=score["saturated"],
+        max_residual=score["max_residual"],
+        offset=float(np.abs(rest[: robot.nq] - eq.x[: robot.nq]).max()),
     )
-    return res, report
+    files: list[Path] = []
+    if out is not None:
+        from parallel_lqr.plotting import plot_errors, save_figure
+
+        folder = Path(out)
+        folder.mkdir(parents=True, exist_ok=True)
+        name = stem or f"hold_{options.controller}"
+        title = f"{robot.name}: {options.controller.upper()} holding '{pose}' (grey: pushes)"
+        files += save_figure(plot_errors(res, eq.x, title=title), folder / name)
+        files += _save_run(res, folder / name)
+    if html is not None:
+        files.append(_animation(robot, res, html))
+    return replace(report, files=tuple(files)) if files else report
 
 
-def hold_report(
+def score_hold(
     robot: ParallelRobot,
     res: SimulationResult,
     x_ref: np.ndarray,
     pushes: Sequence[Disturbance],
 ) -> dict[str, Any]:
-    """Recovered / max error / final error / max action of a holding run."""
+    """Recovered / max error / final error / max action of a holding run, against ``x_ref``."""
     err = np.abs(res.states[:, : robot.nq] - x_ref[: robot.nq]).max(axis=1)
     recovered = res.diverged_at is None and bool(err[-1] < FINAL_TOL)
     # before each next push (and at the end) the error must be back under RECOVERY_TOL
@@ -164,16 +301,12 @@ def hold_report(
         "max_commanded_action": float(np.abs(res.commanded).max()),
         "saturated": res.saturated,
         "max_residual": float(res.residuals.max()),
-        "disturbances": [[d.start, d.duration, d.force[0]] for d in pushes],
+        "disturbances": _pushes(pushes),
         "diverged_at": res.diverged_at,
     }
 
 
 # ------------------------------------------------------------------ case B
-TRACK_TOL = 1e-2
-"""Final joint error [rad] below which a tracking run counts as tracked."""
-
-
 @dataclass(frozen=True)
 class TrackOptions:
     """Settings of test case B (paper Section VI-B); the defaults reproduce it.
@@ -192,6 +325,8 @@ class TrackOptions:
         Saturate at the URDF effort limits.  Off by default, as in the paper,
         whose computed-torque controller "produces unbounded torques" at the
         singularity; the LQR never comes near the limits on this task.
+    controller:
+        ``"lqr"`` (tangent-space trajectory LQR) or ``"ct"`` (computed torque).
     """
 
     seed: int = 0
@@ -199,6 +334,75 @@ class TrackOptions:
     width: float = 0.1
     rate: float = 1000.0
     effort_limit: bool = False
+    controller: str = "lqr"
+
+
+@dataclass(frozen=True)
+class TrackReport:
+    """The outcome of one run of test case B (:func:`track_run`).
+
+    Attributes
+    ----------
+    result:
+        The simulation record.
+    reference:
+        The tracked reference.
+    options:
+        The settings of the run (the controller among them).
+    tracked:
+        Final joint error under :data:`TRACK_TOL`, over the whole reference,
+        without divergence.
+    max_error, final_error:
+        Largest and final joint error from the reference [rad].
+    max_action, max_commanded_action:
+        Largest applied and asked-for actuator effort [N m].
+    saturated:
+        Whether the actuators saturated.
+    singularity_crossings:
+        Times the reference crosses a forward singularity [s].
+    files:
+        The files written, if any.
+    """
+
+    result: SimulationResult
+    reference: Trajectory
+    options: TrackOptions
+    tracked: bool
+    max_error: float
+    final_error: float
+    max_action: float
+    max_commanded_action: float
+    saturated: bool
+    singularity_crossings: tuple[float, ...]
+    files: tuple[Path, ...] = ()
+
+    @property
+    def controller(self) -> str:
+        return self.options.controller
+
+    @property
+    def diverged_at(self) -> float | None:
+        """Time the run diverged [s], or None."""
+        return self.result.diverged_at
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (what ``parallel-lqr track --json`` prints per controller)."""
+        out: dict[str, Any] = {
+            "tracked": self.tracked,
+            "max_error": self.max_error,
+            "final_error": self.final_error,
+            "max_action": self.max_action,
+            "max_commanded_action": self.max_commanded_action,
+            "saturated": self.saturated,
+            "singularity_crossings": list(self.singularity_crossings),
+            "diverged_at": self.result.diverged_at,
+            "disturbances": _pushes(self.result.disturbances),
+            "controller": self.controller,
+            "rate": self.options.rate,
+        }
+        if self.files:
+            out["files"] = [str(f) for f in self.files]
+        return out
 
 
 def tracking_disturbances(
@@ -218,27 +422,47 @@ def tracking_disturbances(
     return out
 
 
-def track_reference(
+def track_run(
     robot: ParallelRobot,
-    reference: Any,
-    controller: str = "lqr",
+    reference: Trajectory,
     options: TrackOptions = TrackOptions(),
+    out: str | Path | None = None,
     *,
-    lqr: Any = None,
+    stem: str | None = None,
+    html: str | Path | None = None,
+    lqr: TrajectoryLQR | None = None,
     progress: bool = False,
-) -> tuple[SimulationResult, dict[str, Any]]:
-    """Run test case B: track ``reference`` with the trajectory LQR or computed torque."""
-    from parallel_lqr.lqr import TrajectoryLQR
+) -> TrackReport:
+    """Run test case B: track ``reference`` with the trajectory LQR or computed torque.
+
+    Parameters
+    ----------
+    robot:
+        The robot (and the plant).
+    reference:
+        The reference trajectory.
+    options:
+        The settings (the controller among them); the defaults are the paper's.
+    out:
+        Folder for the run (``.npz``, ``.csv``), named ``stem`` (default
+        ``track_<controller>``); nothing is written when ``None``.  The figure
+        comparing controllers is :func:`write_track_figure`.
+    html:
+        Also write a standalone HTML animation of the run to this file.
+    lqr:
+        A trajectory LQR already built for ``reference`` (campaigns reuse one).
+    progress:
+        Show a progress bar.
+    """
     from parallel_lqr.planning import singularity_crossings
 
+    _check_controller(options.controller)
     crossings = singularity_crossings(robot, reference)
     pushes = tracking_disturbances(reference.duration, crossings, options)
-    if controller == "lqr":
+    if options.controller == "lqr":
         ctrl: Any = lqr if lqr is not None else TrajectoryLQR(robot, reference)
-    elif controller == "ct":
-        ctrl = ComputedTorque(robot, reference)
     else:
-        raise ValueError(f"controller must be 'lqr' or 'ct', got {controller!r}")
+        ctrl = ComputedTorque(robot, reference)
     sim = SimulationOptions(
         rate=options.rate,
         disturbances=pushes,
@@ -249,59 +473,90 @@ def track_reference(
     res = simulate(robot, ctrl, reference.states[0], reference.duration, sim)
     ref_q = np.array([reference.at(t)[0][: robot.nq] for t in res.times])
     err = np.abs(res.states[:, : robot.nq] - ref_q).max(axis=1)
-    report = {
-        "tracked": bool(
+    report = TrackReport(
+        result=res,
+        reference=reference,
+        options=options,
+        tracked=bool(
             res.diverged_at is None
             and err[-1] < TRACK_TOL
             and res.times[-1] >= reference.duration - 1e-9
         ),
-        "max_error": float(err.max()),
-        "final_error": float(err[-1]),
-        "max_action": float(np.abs(res.actions).max()),
-        "max_commanded_action": float(np.abs(res.commanded).max()),
-        "saturated": res.saturated,
-        "singularity_crossings": [float(t) for t in crossings],
-        "diverged_at": res.diverged_at,
-        "disturbances": [[d.start, d.duration, d.force[0]] for d in pushes],
-        "controller": controller,
-        "rate": options.rate,
+        max_error=float(err.max()),
+        final_error=float(err[-1]),
+        max_action=float(np.abs(res.actions).max()),
+        max_commanded_action=float(np.abs(res.commanded).max()),
+        saturated=res.saturated,
+        singularity_crossings=tuple(float(t) for t in crossings),
+    )
+    files: list[Path] = []
+    if out is not None:
+        folder = Path(out)
+        folder.mkdir(parents=True, exist_ok=True)
+        files += _save_run(res, folder / (stem or f"track_{options.controller}"))
+    if html is not None:
+        files.append(_animation(robot, res, html))
+    return replace(report, files=tuple(files)) if files else report
+
+
+def write_track_figure(
+    reports: Sequence[TrackReport], out: str | Path, stem: str = "track"
+) -> list[Path]:
+    """The Fig. 7-style comparison of the controllers' runs of one reference (.png, .svg)."""
+    from parallel_lqr.plotting import plot_tracking, save_figure
+
+    reference = reports[0].reference
+    results = {
+        f"{r.controller.upper()} ({'tracked' if r.tracked else 'lost'})": r.result for r in reports
     }
-    return res, report
+    crossings = list(reports[0].singularity_crossings)
+    fig = plot_tracking(results, reference.times, reference.states, crossings)
+    return save_figure(fig, Path(out) / stem)
 
 
-def track_run(
+def track_comparison(
     robot: ParallelRobot,
-    reference: Any,
+    reference: Trajectory,
     controllers: Sequence[str],
     options: TrackOptions,
-    out: Path,
+    out: str | Path,
     *,
     html: str | Path | None = None,
     progress: bool = False,
 ) -> dict[str, Any]:
-    """Case B with each controller: Fig. 7-style plot, records, optional HTML; the JSON summary."""
-    import json
-
-    from parallel_lqr.plotting import plot_tracking, save_figure
-
-    out.mkdir(parents=True, exist_ok=True)
-    results, summary = {}, {}
+    """Case B with each controller: records, optional HTML, the comparison figure and
+    ``track.json``; returns that JSON summary (controller -> report, ``figures``)."""
+    folder = Path(out)
+    reports = []
     for name in controllers:
-        res, report = track_reference(robot, reference, name, options, progress=progress)
-        files = [res.save(out / f"track_{name}.npz"), res.save(out / f"track_{name}.csv")]
+        page = None
         if html is not None:
-            from parallel_lqr.viewer import write_animation
-
-            path = Path(html)
+            page = Path(html)
             if name != controllers[0]:  # the first controller gets the name asked for
-                path = path.with_name(f"{path.stem}_{name}{path.suffix}")
-            files.append(write_animation(robot, res.times, res.states, path, forces=res.forces))
-        report["files"] = [str(f) for f in files]
-        results[f"{name.upper()} ({'tracked' if report['tracked'] else 'lost'})"] = res
-        summary[name] = report
-    crossings = summary[controllers[0]]["singularity_crossings"]
-    fig = plot_tracking(results, reference.times, reference.states, crossings)
-    figures = save_figure(fig, out / "track")
-    summary["figures"] = [str(f) for f in figures]
-    (out / "track.json").write_text(json.dumps(summary, indent=2))
+                page = page.with_name(f"{page.stem}_{name}{page.suffix}")
+        run = replace(options, controller=name)
+        reports.append(track_run(robot, reference, run, folder, html=page, progress=progress))
+    summary: dict[str, Any] = {r.controller: r.to_dict() for r in reports}
+    summary["figures"] = [str(f) for f in write_track_figure(reports, folder)]
+    (folder / "track.json").write_text(json.dumps(summary, indent=2))
     return summary
+
+
+# ----------------------------------------------------------------- files
+def _check_controller(name: str) -> None:
+    if name not in CONTROLLERS:
+        raise ControllerError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+
+
+def _save_run(res: SimulationResult, stem: Path) -> list[Path]:
+    return [res.save(stem.with_suffix(".npz")), res.save(stem.with_suffix(".csv"))]
+
+
+def _animation(robot: ParallelRobot, res: SimulationResult, path: str | Path) -> Path:
+    from parallel_lqr.viewer import write_animation
+
+    return write_animation(robot, res.times, res.states, path, forces=res.forces)
+
+
+def _pushes(pushes: Sequence[Disturbance]) -> list[list[float]]:
+    return [[d.start, d.duration, d.force[0]] for d in pushes]

@@ -267,9 +267,7 @@ def _poles(pairs: Any) -> str:
 def _cmd_stabilize(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from parallel_lqr.cases import HoldOptions, hold_pose
-    from parallel_lqr.plotting import plot_errors, save_figure
-    from parallel_lqr.preload import holding_equilibrium
+    from parallel_lqr.cases import HoldOptions, hold_run
     from parallel_lqr.robot import load_robot
 
     robot = load_robot(args.robot)
@@ -305,20 +303,9 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             noise=args.noise,
             delay=args.delay,
         )
-        res, report = hold_pose(robot, options, progress=not args.json)
-        x_ref = holding_equilibrium(robot, report["pose"]).x
-        title = f"{robot.name}: {name.upper()} holding '{report['pose']}'"
-        files = save_figure(plot_errors(res, x_ref, title=title), out / f"hold_{name}")
-        files.append(res.save(out / f"hold_{name}.npz"))
-        files.append(res.save(out / f"hold_{name}.csv"))
-        if args.html and name == controllers[0]:
-            from parallel_lqr.viewer import write_animation
-
-            files.append(
-                write_animation(robot, res.times, res.states, args.html, forces=res.forces)
-            )
-        report["files"] = [str(f) for f in files]
-        reports[name] = report
+        html = args.html if name == controllers[0] else None
+        report = hold_run(robot, options, out, html=html, progress=not args.json)
+        reports[name] = report.to_dict()
     summary = dict(reports[controllers[0]])
     if len(controllers) > 1:
         summary["ct"] = reports["ct"]
@@ -338,7 +325,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
 def _cmd_track(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from parallel_lqr.cases import TrackOptions, track_run
+    from parallel_lqr.cases import TrackOptions, track_comparison
     from parallel_lqr.robot import load_robot
 
     robot = load_robot(args.robot)
@@ -353,7 +340,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
     if args.trials:
         path = args.trajectory or str(robot.description.path.parent / "throw.npz")
         return _campaign(args, "track", options, controllers, Path(args.out), path, "track.json")
-    summary = track_run(
+    summary = track_comparison(
         robot,
         reference,
         controllers,

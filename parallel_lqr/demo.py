@@ -13,12 +13,9 @@ import json
 from pathlib import Path
 from typing import Any
 
-from parallel_lqr.cases import HoldOptions, TrackOptions, hold_pose, track_run
-from parallel_lqr.plotting import plot_errors, save_figure
-from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.cases import HoldOptions, TrackOptions, hold_run, track_comparison
 from parallel_lqr.robot import load_robot
 from parallel_lqr.trajectory import Trajectory
-from parallel_lqr.viewer import write_animation
 
 
 def run_demo(out: Path, *, progress: bool = True) -> dict[str, Any]:
@@ -34,24 +31,17 @@ def run_demo(out: Path, *, progress: bool = True) -> dict[str, Any]:
 
     for name, label in (("lqr", steps[0]), ("ct", steps[1])):
         bar.set_postfix_str(label)
-        res, report = hold_pose(robot, HoldOptions(controller=name))
-        x_ref = holding_equilibrium(robot, report["pose"]).x
-        title = f"Case A: {name.upper()} holding the load at '{report['pose']}' (grey: pushes)"
-        files = save_figure(plot_errors(res, x_ref, title=title), out / f"case_a_{name}")
-        files.append(res.save(out / f"case_a_{name}.npz"))
-        files.append(
-            write_animation(
-                robot, res.times, res.states, out / f"case_a_{name}.html", forces=res.forces
-            )
+        stem = f"case_a_{name}"
+        report = hold_run(
+            robot, HoldOptions(controller=name), out, stem=stem, html=out / f"{stem}.html"
         )
-        report["files"] = [str(f) for f in files]
-        summary[f"case_a_{name}"] = report
+        summary[stem] = report.to_dict()
         bar.update(1)
 
     bar.set_postfix_str(steps[2])
     if throw.is_file():
         reference = Trajectory.load(throw)
-        summary["case_b"] = track_run(
+        summary["case_b"] = track_comparison(
             robot,
             reference,
             ["lqr", "ct"],

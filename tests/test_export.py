@@ -20,7 +20,7 @@ import pinocchio as pin
 import pytest
 
 from parallel_lqr import ExportError, load_robot
-from parallel_lqr.cases import TrackOptions, track_reference
+from parallel_lqr.cases import TrackOptions, track_run
 from parallel_lqr.export import (
     AFTER_END,
     BEFORE_START,
@@ -495,12 +495,11 @@ def test_case_a_with_the_compiled_law_in_the_loop_gives_the_python_record(five_b
 def test_case_b_with_the_compiled_law_in_the_loop_gives_the_python_record(
     five_bar, throw, tracking, tracking_c
 ):
-    (res_py, rep_py), (res_c, rep_c) = (
-        track_reference(five_bar, throw, "lqr", TrackOptions(), lqr=law)
-        for law in (tracking, tracking_c)
+    rep_py, rep_c = (
+        track_run(five_bar, throw, TrackOptions(), lqr=law) for law in (tracking, tracking_c)
     )
-    assert rep_py["tracked"] and rep_c["tracked"]
-    _assert_same_records(res_py, res_c)
+    assert rep_py.tracked and rep_c.tracked
+    _assert_same_records(rep_py.result, rep_c.result)
 
 
 def _assert_same_records(a, b, *, rtol=RTOL, until=np.inf):

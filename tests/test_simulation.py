@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from parallel_lqr import SimulationDiverged
-from parallel_lqr.cases import HoldOptions, hold_pose
+from parallel_lqr.cases import HoldOptions, hold_run
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.lqr import FixedPointLQR
@@ -128,18 +128,18 @@ def test_length_scaled_plant_keeps_the_pose_assembled_and_scales_the_geometry(fi
     # potential energy at rest: m g y scales with length
     x = five_bar.state(q)
     assert dynamics_of(big).energy(x) == pytest.approx(1.1 * dynamics_of(five_bar).energy(x))
-    _, report = hold_pose(five_bar, HoldOptions(duration=4.0, length_scale=1.05))
-    assert report["diverged_at"] is None and report["offset"] > 0
+    report = hold_run(five_bar, HoldOptions(duration=4.0, length_scale=1.05))
+    assert report.result.diverged_at is None and report.offset > 0
 
 
 def test_case_a_short_run_recovers_with_lqr_and_ct_torques_explode(five_bar):
     options = HoldOptions(duration=4.0, seed=1)
-    res, report = hold_pose(five_bar, options)
-    assert report["recovered"] and report["final_error"] < 1e-3
-    assert report["max_residual"] < 1e-6
-    _, ct = hold_pose(five_bar, HoldOptions(duration=4.0, seed=1, controller="ct"))
-    assert not ct["recovered"]
-    assert ct["max_commanded_action"] > 1e6 and ct["saturated"]
+    report = hold_run(five_bar, options)
+    assert report.recovered and report.final_error < 1e-3
+    assert report.max_residual < 1e-6
+    ct = hold_run(five_bar, HoldOptions(duration=4.0, seed=1, controller="ct"))
+    assert not ct.recovered
+    assert ct.max_commanded_action > 1e6 and ct.saturated
 
 
 def test_computed_torque_holds_home_away_from_singularities(five_bar):

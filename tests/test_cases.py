@@ -1,0 +1,76 @@
+"""Test cases A and B as typed records, with the files they write."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from parallel_lqr import ControllerError, Trajectory
+from parallel_lqr.cases import (
+    HoldOptions,
+    HoldReport,
+    TrackOptions,
+    TrackReport,
+    hold_run,
+    score_hold,
+    track_comparison,
+    track_run,
+)
+from parallel_lqr.preload import holding_equilibrium
+
+from .conftest import FIVE_BAR
+
+
+@pytest.fixture(scope="module")
+def short_throw():
+    """The first 0.4 s of the stored throw (through no singularity: quick to track)."""
+    throw = Trajectory.load(FIVE_BAR.parent / "throw.npz")
+    keep = throw.times <= 0.4
+    return Trajectory(throw.times[keep], throw.states[keep], throw.actions[keep])
+
+
+def test_hold_run_returns_a_typed_report_whose_dict_is_the_commands_json(five_bar, tmp_path):
+    report = hold_run(five_bar, HoldOptions(duration=3.0), tmp_path, stem="a")
+    assert isinstance(report, HoldReport) and report.controller == "lqr"
+    assert report.pose == "upright" and report.recovered
+    np.testing.assert_array_equal(report.equilibrium.u, holding_equilibrium(five_bar, "upright").u)
+    data = report.to_dict()
+    assert list(data)[:3] == ["recovered", "max_error", "final_error"]
+    assert data["u0"] == report.equilibrium.u.tolist() and data["pose"] == "upright"
+    assert [p.name for p in report.files] == ["a.png", "a.svg", "a.npz", "a.csv"]
+    assert all(p.stat().st_size > 0 for p in report.files)
+    json.dumps(data)
+
+
+def test_hold_run_without_a_folder_writes_nothing(five_bar, tmp_path):
+    report = hold_run(five_bar, HoldOptions(duration=0.5, controller="ct", pose="home"))
+    assert report.files == () and "files" not in report.to_dict()
+    assert report.result.times[-1] == pytest.approx(0.5)
+
+
+def test_score_hold_counts_recovery_before_each_next_push(five_bar):
+    report = hold_run(five_bar, HoldOptions(duration=3.0))
+    score = score_hold(five_bar, report.result, report.rest, report.result.disturbances)
+    assert score["recovered"] == report.recovered and score["max_error"] == report.max_error
+
+
+def test_track_run_and_the_comparison_write_records_figure_and_json(
+    five_bar, short_throw, tmp_path
+):
+    report = track_run(five_bar, short_throw, TrackOptions(), tmp_path, stem="b")
+    assert isinstance(report, TrackReport) and report.tracked and report.controller == "lqr"
+    assert [p.name for p in report.files] == ["b.npz", "b.csv"]
+    summary = track_comparison(five_bar, short_throw, ["lqr", "ct"], TrackOptions(), tmp_path / "c")
+    assert set(summary) == {"lqr", "ct", "figures"}
+    assert summary["lqr"]["max_error"] == pytest.approx(report.max_error)
+    assert json.loads((tmp_path / "c" / "track.json").read_text())["ct"]["controller"] == "ct"
+    assert {p.split("/")[-1] for p in summary["figures"]} == {"track.png", "track.svg"}
+
+
+def test_an_unknown_controller_is_refused_with_the_choices(five_bar, short_throw):
+    with pytest.raises(ControllerError, match="controller must be one of lqr, ct, got 'pid'"):
+        hold_run(five_bar, HoldOptions(controller="pid"))
+    with pytest.raises(ControllerError, match="got 'pid'"):
+        track_run(five_bar, short_throw, TrackOptions(controller="pid"))
