@@ -10,6 +10,8 @@ a planar mechanism closed by 3D points) do not count whatever their scale.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from scipy.linalg.lapack import dposv as _posv
 
@@ -17,7 +19,7 @@ RANK_TOL = 1e-8
 """Relative tolerance on singular values for every numerical rank decision."""
 
 
-def numerical_rank(singular_values: np.ndarray, rtol: float = RANK_TOL) -> int:
+def numerical_rank(singular_values: np.ndarray, rtol: float = RANK_TOL) -> Any:
     """Number of singular values above ``rtol * max(1, sigma_max)``.
 
     Parameters
@@ -25,10 +27,19 @@ def numerical_rank(singular_values: np.ndarray, rtol: float = RANK_TOL) -> int:
     singular_values:
         Singular values in descending order (as ``numpy.linalg.svd`` returns
         them); the callers already have them from the SVD they need anyway.
+        A stack (..., k) of them, from a batched SVD, gives one rank per matrix.
     rtol:
         Relative tolerance.
+
+    Returns
+    -------
+    int, or an integer array of the stack's shape without its last axis.
     """
     sv = np.asarray(singular_values, dtype=float)
+    if sv.ndim > 1:
+        if sv.shape[-1] == 0:
+            return np.zeros(sv.shape[:-1], dtype=int)
+        return np.sum(sv > rtol * np.maximum(1.0, sv[..., :1]), axis=-1)
     if sv.size == 0:
         return 0
     return int(np.sum(sv > rtol * max(1.0, float(sv[0]))))

@@ -23,7 +23,7 @@ import scipy.linalg
 
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import ControllerError, NotStabilizableError
-from parallel_lqr.linalg import RANK_TOL
+from parallel_lqr.linalg import numerical_rank
 from parallel_lqr.tangent import tangent_basis
 
 if TYPE_CHECKING:
@@ -418,8 +418,7 @@ def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.nd
     f_dot = np.gradient(f_all, times, axis=0)
     # every knot's SVD in one batched call; the rank must be the same at all of them
     left, sv, vt = np.linalg.svd(f_all)
-    # the rule of numerical_rank, at every knot at once
-    ranks = np.sum(sv > RANK_TOL * np.maximum(1.0, sv[:, :1]), axis=1)
+    ranks = numerical_rank(sv)  # one per knot
     bad = np.flatnonzero(nx - ranks != d)
     if bad.size:
         k = int(bad[0])

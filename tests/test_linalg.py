@@ -43,3 +43,12 @@ def test_min_norm_solve_matches_the_pseudo_inverse_regular_and_rank_deficient():
         min_norm_solve(singular, rhs), np.linalg.pinv(singular) @ rhs, atol=1e-10
     )
     assert min_norm_solve(np.zeros((0, 4)), np.zeros(0)).shape == (4,)
+
+
+def test_rank_of_a_stack_is_one_rank_per_matrix():
+    rng = np.random.default_rng(2)
+    mats = rng.standard_normal((3, 4, 5))
+    mats[1, 3] = mats[1, 0] + mats[1, 1]  # one dependent row
+    sv = np.linalg.svd(mats, compute_uv=False)
+    np.testing.assert_array_equal(numerical_rank(sv), [4, 3, 4])
+    assert [numerical_rank(s) for s in sv] == [4, 3, 4]
