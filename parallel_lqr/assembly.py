@@ -65,6 +65,7 @@ def solve_assembly(
     restarts: int = 30,
     random_start: Callable[[np.random.Generator], np.ndarray] | None = None,
     seed: int = 0,
+    patience: int = 10,
 ) -> AssemblyResult:
     """Find q with ||Phi(q)|| <= tol from the guess q0 (Levenberg-Marquardt with restarts).
 
@@ -87,19 +88,28 @@ def solve_assembly(
         ``random_start(rng)`` (when given).
     seed:
         Seed of the perturbations, so the result is reproducible.
+    patience:
+        Give up after this many restarts in a row that do not lower the best
+        residual by 1e-6 of itself: every start then ends in the same
+        minimum, which is the sign of closures that cannot close at all.
     """
     rng = np.random.default_rng(seed)
     best_q = np.array(q0, dtype=float)
     best = float(np.linalg.norm(residual(best_q)))
     total = 0
     start = best_q
-    for attempt in range(restarts + 1):
+    idle = 0
+    attempt = 0
+    for attempt in range(restarts + 1):  # noqa: B007 (the count is reported)
         q, norm, its = _levenberg_marquardt(residual, jacobian, integrate, start, tol, max_iter)
         total += its
+        idle = 0 if norm < best * (1 - 1e-6) else idle + 1
         if norm < best:
             best_q, best = q, norm
         if best <= tol:
             return AssemblyResult(best_q, best, total, attempt, True)
+        if attempt and idle >= patience:
+            break
         if random_start is not None and attempt >= restarts // 2:
             start = random_start(rng)
         else:
@@ -112,7 +122,7 @@ def solve_assembly(
     )
     if norm < best:
         best_q, best = q, norm
-    return AssemblyResult(best_q, best, total + its, restarts, best <= tol)
+    return AssemblyResult(best_q, best, total + its, attempt, best <= tol)
 
 
 def _levenberg_marquardt(

@@ -261,7 +261,7 @@ def hold_run(
         max_commanded_action=score["max_commanded_action"],
         saturated=score["saturated"],
         max_residual=score["max_residual"],
-        offset=float(np.abs(rest[: robot.nq] - eq.x[: robot.nq]).max()),
+        offset=float(joint_errors(robot, rest[None, :], eq.x).max()),
     )
     files: list[Path] = []
     if out is not None:
@@ -278,6 +278,18 @@ def hold_run(
     return replace(report, files=tuple(files)) if files else report
 
 
+def joint_errors(robot: ParallelRobot, states: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
+    """Largest joint error of each state against a reference state (one, or one per state)
+    [rad or m]: |q - q_ref|, or |q (-) q_ref| (Pinocchio's ``difference``) with ball joints."""
+    nq = robot.nq
+    refs = np.broadcast_to(x_ref, states.shape)
+    if nq == robot.nv:
+        return np.abs(states[:, :nq] - refs[:, :nq]).max(axis=1)
+    return np.array(
+        [np.abs(robot.difference(r[:nq], x[:nq])).max() for x, r in zip(states, refs, strict=True)]
+    )
+
+
 def score_hold(
     robot: ParallelRobot,
     res: SimulationResult,
@@ -285,7 +297,7 @@ def score_hold(
     pushes: Sequence[Disturbance],
 ) -> dict[str, Any]:
     """Recovered / max error / final error / max action of a holding run, against ``x_ref``."""
-    err = np.abs(res.states[:, : robot.nq] - x_ref[: robot.nq]).max(axis=1)
+    err = joint_errors(robot, res.states, x_ref)
     recovered = res.diverged_at is None and bool(err[-1] < FINAL_TOL)
     # before each next push (and at the end) the error must be back under RECOVERY_TOL
     for nxt in [*pushes[1:], None]:
@@ -471,8 +483,8 @@ def track_run(
         raise_on_divergence=False,
     )
     res = simulate(robot, ctrl, reference.states[0], reference.duration, sim)
-    ref_q = np.array([reference.at(t)[0][: robot.nq] for t in res.times])
-    err = np.abs(res.states[:, : robot.nq] - ref_q).max(axis=1)
+    refs = np.array([reference.at(t)[0] for t in res.times])
+    err = joint_errors(robot, res.states, refs)
     report = TrackReport(
         result=res,
         reference=reference,

@@ -203,10 +203,13 @@ class SimulationResult:
         }
 
         def table() -> tuple[list[str], np.ndarray]:
+            # joint_names label the configuration entries; with ball joints nv < nq
+            n_v = self.states.shape[1] - len(self.joint_names)
+            v_names = self.joint_names if n_v == len(self.joint_names) else range(n_v)
             header = (
                 ["t"]
                 + [f"q:{j}" for j in self.joint_names]
-                + [f"v:{j}" for j in self.joint_names]
+                + [f"v:{j}" for j in v_names]
                 + [f"u:{a}" for a in self.actuated_names]
                 + ["fx", "fy", "fz", "residual"]
             )
@@ -373,7 +376,7 @@ def simulate(
         residuals=residuals[:n],
         events=events,
         disturbances=windows,
-        joint_names=model.joint_names,
+        joint_names=model.configuration_names,
         actuated_names=model.actuated_names,
         diverged_at=diverged_at,
         plant=plant.name,

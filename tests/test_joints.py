@@ -369,3 +369,21 @@ def test_five_bar_with_a_ball_forearm_has_the_planar_modes_plus_an_idle_spin(pos
         return values[np.lexsort((values.imag, np.round(values.real, 6)))]
 
     np.testing.assert_allclose(ordered(got), ordered(expected), atol=1e-6)
+
+
+def test_ball_robot_records_and_errors_use_tangent_coordinates(coupled, tmp_path):
+    """CSV columns match nq + nv; hold errors are |q (-) q0|, not quaternion differences."""
+    from parallel_lqr.cases import joint_errors
+
+    eq = holding_equilibrium(coupled, "rest")
+    lqr = FixedPointLQR(coupled, eq)
+    spin = np.concatenate([[0.0], 0.01 * np.array([0.6, 0.8, 0.0]), [0.0], np.zeros(5)])
+    turned = coupled.state_integrate(eq.x, spin)  # the rod turned about its own axis
+    assert np.linalg.norm(coupled.residual(turned[: coupled.nq])) < 1e-12
+    res = simulate(coupled, lqr, turned, 0.05, SimulationOptions(rate=1000))
+    path = res.save(tmp_path / "run.csv")
+    header = path.read_text().splitlines()[0].split(",")
+    assert sum(h.startswith("q:") for h in header) == coupled.nq
+    assert sum(h.startswith("v:") for h in header) == coupled.nv
+    err = joint_errors(coupled, res.states, eq.x)
+    assert err[0] == pytest.approx(0.008, rel=1e-9)  # its largest component, 0.8 x 0.01 rad
