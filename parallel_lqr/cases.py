@@ -278,6 +278,14 @@ def hold_run(
     return replace(report, files=tuple(files)) if files else report
 
 
+def _reference_state(reference: Trajectory, t: float, between: Any) -> np.ndarray:
+    """x0(t), interpolated on the manifold when ``between`` is given (ball joints)."""
+    if between is None or reference.interpolate is not None:
+        return reference.at(t)[0]
+    k, w = reference.locate(t)
+    return between(reference.states[k], reference.states[k + 1], w)
+
+
 def joint_errors(robot: ParallelRobot, states: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
     """Largest joint error of each state against a reference state (one, or one per state)
     [rad or m]: |q - q_ref|, or |q (-) q_ref| (Pinocchio's ``difference``) with ball joints."""
@@ -483,7 +491,8 @@ def track_run(
         raise_on_divergence=False,
     )
     res = simulate(robot, ctrl, reference.states[0], reference.duration, sim)
-    refs = np.array([reference.at(t)[0] for t in res.times])
+    between = robot.state_interpolate if robot.nq != robot.nv else None
+    refs = np.array([_reference_state(reference, t, between) for t in res.times])
     err = joint_errors(robot, res.states, refs)
     report = TrackReport(
         result=res,

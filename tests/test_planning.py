@@ -371,7 +371,7 @@ def test_ball_joint_sensitivities_match_finite_differences_along_the_retraction(
     assert np.abs(f_x @ sens[-1]).max() < 1e-9
 
 
-def test_single_shooting_plans_on_a_robot_with_ball_joints():
+def test_single_shooting_plans_on_a_robot_with_ball_joints(tmp_path):
     """The coupled RSSR (two balls) is driven to a rocker tip position by shooting: the
     rocker turned 0.1 rad about its pivot (0.5, 0.7, 0) m (length 0.3 m)."""
     robot = load_robot(ROOT / "tests" / "data" / "rssr" / "rssr_coupled.yaml")
@@ -383,6 +383,14 @@ def test_single_shooting_plans_on_a_robot_with_ball_joints():
     assert np.linalg.norm(reached - target) < 2e-3
     quat = plan.trajectory.states[:, 1:5]
     assert np.abs(np.linalg.norm(quat, axis=1) - 1).max() < 1e-12
+    # its file labels nq configuration and nv velocity columns, and reads back
+    path = plan.trajectory.save(tmp_path / "plan.csv")
+    back = Trajectory.load(path)
+    assert back.joint_names == robot.configuration_names
+    np.testing.assert_array_equal(back.states, plan.trajectory.states)
+    # and between knots the reference stays on the manifold (unit quaternion)
+    t_mid = 0.5 * (plan.trajectory.times[0] + plan.trajectory.times[1])
+    assert np.linalg.norm(plan.trajectory.at(t_mid)[0][1:5]) == pytest.approx(1, abs=1e-15)
 
 
 def test_joint_range_refuses_a_ball_joint(ball_robot):
@@ -390,3 +398,27 @@ def test_joint_range_refuses_a_ball_joint(ball_robot):
     rollout = P.integrate(ball_robot, x0, P.TorqueProfile([0.0, 0.1], np.zeros((2, 1))), 0.1)
     with pytest.raises(TrajectoryError, match="'ball_a' is a ball joint"):
         P.JointRange("ball_a", -1.0, 1.0).residuals(ball_robot, rollout)
+
+
+def test_trajectory_lqr_tracks_a_planned_motion_of_a_ball_joint_robot():
+    """Plan on the two-ball RSSR, start 0.02 off the reference along the tangent space, and
+    track: the error x (-) x0(t) shrinks, on the manifold, with no divergence."""
+    from parallel_lqr.cases import joint_errors
+    from parallel_lqr.lqr import TrajectoryLQR
+    from parallel_lqr.simulation import SimulationOptions, simulate
+
+    robot = load_robot(ROOT / "tests" / "data" / "rssr" / "rssr_coupled.yaml")
+    x0 = robot.state(robot.pose("rest"))
+    target = np.array([0.5 + 0.3 * np.sin(0.1), 0.7 - 0.3 * np.cos(0.1), 0.0])
+    goal = P.FrameGoal(frame="rod_end", time=0.3, position=tuple(target), position_tol=1e-3)
+    plan = P.plan_shooting(
+        robot, x0, [goal], 0.3, 4, bound=2.0, dt=1e-3, search_dt=0.01, max_iterations=30
+    )
+    ref = plan.trajectory
+    lqr = TrajectoryLQR(robot, ref)
+    start = robot.state_integrate(ref.states[0], 0.02 * lqr.result.U[0][:, 0])
+    res = simulate(robot, lqr, start, ref.duration, SimulationOptions(rate=1000))
+    err = joint_errors(robot, res.states, np.array([ref.at(t)[0] for t in res.times]))
+    assert err[-1] < 0.7 * err[0]
+    assert err.max() <= err[0] * (1 + 1e-9)
+    assert np.abs(np.linalg.norm(res.states[:, 1:5], axis=1) - 1).max() < 1e-12

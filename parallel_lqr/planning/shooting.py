@@ -347,9 +347,10 @@ def plan_shooting(
         final.times,
         final.states,
         final.actions,
-        robot.joint_names,
+        robot.configuration_names,
         robot.actuated_names,
         info,
+        robot.state_interpolate if robot.nq != robot.nv else None,
     )
     return PlanResult(
         trajectory=trajectory,
