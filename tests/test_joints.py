@@ -387,3 +387,18 @@ def test_ball_robot_records_and_errors_use_tangent_coordinates(coupled, tmp_path
     assert sum(h.startswith("v:") for h in header) == coupled.nv
     err = joint_errors(coupled, res.states, eq.x)
     assert err[0] == pytest.approx(0.008, rel=1e-9)  # its largest component, 0.8 x 0.01 rad
+
+
+def test_viewer_animates_a_ball_robot_with_unit_quaternions_between_samples(coupled, tmp_path):
+    from parallel_lqr.viewer.animation import write_animation
+    from parallel_lqr.viewer.resample import resample
+
+    rng = np.random.default_rng(7)
+    x0 = manifold_state(coupled, rng)
+    res = simulate(coupled, lambda x, t: np.zeros(1), x0, 0.2, SimulationOptions(rate=200))
+    times, qs = res.times[::10], res.states[::10, : coupled.nq]  # samples 50 ms apart
+    frames = resample(coupled.model, times, qs, 90.0, None)
+    assert frames.qs.shape[0] > 3 * times.size  # frames between the samples
+    assert np.abs(np.linalg.norm(frames.qs[:, 1:5], axis=1) - 1).max() < 1e-12
+    path = write_animation(coupled, res.times, res.states, tmp_path / "ball.html")
+    assert path.stat().st_size > 10_000
