@@ -410,7 +410,11 @@ def _joint_values(robot: ParallelRobot, q: np.ndarray) -> dict[str, float | list
     for j, name in enumerate(robot.joint_names, start=1):
         joint = robot.model.joints[j]
         values = q[joint.idx_q : joint.idx_q + joint.nq]
-        out[name] = float(values[0]) if joint.nq == 1 else [float(v) for v in values]
+        if joint.nq == 1:
+            out[name] = float(values[0])
+        else:  # a ball joint: the rotation vector that poses take
+            rotation = pin.Quaternion(np.asarray(values, dtype=float)).toRotationMatrix()
+            out[name] = [float(v) for v in pin.log3(rotation)]
     return out
 
 

@@ -185,3 +185,19 @@ def test_singularities_command_on_a_robot_without_loops_exits_2(capsys):
     assert code == 2
     err = capsys.readouterr().err
     assert "no loop closures" in err and len(err.strip().splitlines()) == 1
+
+
+def test_write_poses_gives_ball_joints_as_rotation_vectors_that_load_back(tmp_path):
+    shutil.copytree(ROOT / "tests/data/rssr", tmp_path / "rssr")
+    path = tmp_path / "rssr/rssr_coupled.yaml"
+    robot = parallel_lqr.load_robot(path)
+    search = find_singular_poses(robot, samples=6, max_poses=2)
+    written = write_poses(robot, search.poses)
+    assert written
+    ball = yaml.safe_load(path.read_text())["poses"][written[0]]["ball_a"]
+    assert len(ball) == 3  # a rotation vector, as poses take for a ball joint
+    again = parallel_lqr.load_robot(path)
+    for pose in search.poses:
+        if pose.name in written:
+            dq = again.difference(pose.configuration, again.pose(pose.name))
+            assert np.abs(dq).max() < 1e-9  # the same configuration (a quaternion or its negative)
