@@ -10,7 +10,7 @@ import pytest
 
 from parallel_lqr.cli import main
 
-from .conftest import FIVE_BAR
+from .conftest import FIVE_BAR, ROOT
 
 
 def run_json(capsys, *args):
@@ -203,3 +203,29 @@ def test_a_bad_sweep_ends_with_one_line_and_status_2(tmp_path):
         "parallel-lqr: error: --sweep mass: not an option of test case A (stabilize); "
         "sweepable: disturbance-max, mass-scale, length-scale, noise, delay"
     ]
+
+
+def test_unknown_joint_type_and_open_closures_exit_2_in_one_line(tmp_path):
+    data = ROOT / "tests" / "data"
+    bad_type = tmp_path / "bad_type.yaml"
+    text = (
+        (data / "rssr" / "rssr_ball.yaml").read_text().replace("ball_a: spherical", "ball_a: ball")
+    )
+    bad_type.write_text(text.replace("urdf: rssr.urdf", f"urdf: {data / 'rssr' / 'rssr.urdf'}"))
+    urdf = (data / "many_loops" / "many_loops.urdf").read_text()
+    (tmp_path / "many_loops.urdf").write_text(
+        urdf.replace('<origin xyz="1.0 1.2 0"/>', '<origin xyz="2.0 1.2 0"/>')
+    )
+    (tmp_path / "many.yaml").write_text((data / "many_loops" / "many_loops.yaml").read_text())
+    for path, message in (
+        (bad_type, "key 'joint_types.ball_a': unknown joint type 'ball'; valid types are:"),
+        (tmp_path / "many.yaml", "closures still open: chain3 (0.5)"),
+    ):
+        proc = subprocess.run(
+            [sys.executable, "-m", "parallel_lqr", "check", str(path)],
+            capture_output=True,
+            text=True,
+        )
+        assert proc.returncode == 2
+        assert message in proc.stderr and "Traceback" not in proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1
