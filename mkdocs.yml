@@ -88,6 +88,8 @@ nav:
       - parallel_lqr.joints: api/joints.md
       - parallel_lqr.registry: api/registry.md
       - parallel_lqr.assembly: api/assembly.md
+      - parallel_lqr.urdf: api/urdf.md
+      - parallel_lqr.files: api/files.md
       - parallel_lqr.robot: api/robot.md
       - parallel_lqr.dynamics: api/dynamics.md
       - parallel_lqr.tangent: api/tangent.md
@@ -107,5 +109,6 @@ nav:
       - parallel_lqr.sdf: api/sdf.md
       - parallel_lqr.errors: api/errors.md
       - parallel_lqr.demo: api/demo.md
+      - parallel_lqr.arguments: api/arguments.md
       - parallel_lqr.bench: api/bench.md
       - parallel_lqr.export: api/export.md

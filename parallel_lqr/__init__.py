@@ -19,15 +19,15 @@ from lower layers and from its own layer; groups side by side on one line
 module's imports (function-local ones included) against this table, so it is
 the reference; modules named here that do not exist yet are placed already.
 
-1. base: errors, version
+1. base: errors, version, files
 2. numerics: linalg, integration, records, assembly
-3. description: description, joints, sdf, registry, trajectory
+3. description: description, urdf, joints, sdf, registry, trajectory
 4. robot: robot, tangent, singularities
 5. dynamics: dynamics
 6. controllers: lqr, ct, estimation | simulation: plant, simulation, mujoco
 7. policies: preload
 8. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export
-9. interface: cli, __main__
+9. interface: cli, arguments, __main__
 
 The package itself (this file) re-exports the main entry points and is not a
 layer: no module imports from ``parallel_lqr`` directly.
@@ -54,6 +54,7 @@ from parallel_lqr.errors import (  # noqa: E402
     ControllerError,
     DynamicsError,
     ExportError,
+    FileError,
     NotStabilizableError,
     ParallelLQRError,
     RobotDescriptionError,
@@ -95,6 +96,7 @@ __all__ = [
     "FixedPointLQR",
     "LQRResult",
     "Linearization",
+    "FileError",
     "LoopClosureSpec",
     "NotStabilizableError",
     "ParallelLQRError",

@@ -10,8 +10,8 @@ and a user's script all go through them.
 
 from __future__ import annotations
 
-import json
-from collections.abc import Sequence
+import contextlib
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -20,7 +20,8 @@ import numpy as np
 
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import Equilibrium
-from parallel_lqr.errors import ControllerError
+from parallel_lqr.errors import ControllerError, ParallelLQRError
+from parallel_lqr.files import check_out_dir, check_output, json_text, write_file
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
 from parallel_lqr.plant import PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
@@ -30,6 +31,7 @@ from parallel_lqr.simulation import (
     SimulationOptions,
     SimulationResult,
     paper_disturbances,
+    partial_result,
     simulate,
 )
 from parallel_lqr.trajectory import Trajectory
@@ -240,7 +242,12 @@ def hold_run(
         progress=progress,
         raise_on_divergence=False,
     )
-    res = simulate(robot, ctrl, eq.x, options.duration, sim, plant=plant)
+    try:
+        res = simulate(robot, ctrl, eq.x, options.duration, sim, plant=plant)
+    except BaseException as exc:  # Ctrl-C, SIGTERM: keep the run so far next to the others
+        if out is not None:
+            keep_partial(exc, Path(out) / (stem or f"hold_{options.controller}"))
+        raise
     rest = eq.x
     if plant is not None:
         # with a model error the robot settles at an offset: recovery is judged
@@ -542,24 +549,34 @@ def track_comparison(
     options: TrackOptions,
     out: str | Path,
     *,
-    html: str | Path | None = None,
+    html: str | Path | Mapping[str, str | Path] | None = None,
     progress: bool = False,
 ) -> dict[str, Any]:
     """Case B with each controller: records, optional HTML, the comparison figure and
-    ``track.json``; returns that JSON summary (controller -> report, ``figures``)."""
-    folder = Path(out)
+    ``track.json``; returns that JSON summary (controller -> report, ``figures``).
+
+    ``html`` is a file for the first controller's animation (the others then go
+    to ``out/track_<controller>.html``, so the name given is the only one written
+    beside it), or a mapping of controller to file.
+    """
+    folder = check_out_dir(out)
+    if html is None:
+        pages: dict[str, Path] = {}
+    elif isinstance(html, Mapping):
+        pages = {name: Path(p) for name, p in html.items()}
+    else:
+        pages = {name: folder / f"track_{name}.html" for name in controllers}
+        pages[controllers[0]] = Path(html)
+    for path in pages.values():
+        check_output(path, "animation")
     reports = []
     for name in controllers:
-        page = None
-        if html is not None:
-            page = Path(html)
-            if name != controllers[0]:  # the first controller gets the name asked for
-                page = page.with_name(f"{page.stem}_{name}{page.suffix}")
+        page = pages.get(name)
         run = replace(options, controller=name)
         reports.append(track_run(robot, reference, run, folder, html=page, progress=progress))
     summary: dict[str, Any] = {r.controller: r.to_dict() for r in reports}
     summary["figures"] = [str(f) for f in write_track_figure(reports, folder)]
-    (folder / "track.json").write_text(json.dumps(summary, indent=2))
+    write_file(folder / "track.json", json_text(summary, indent=2), "summary")
     return summary
 
 
@@ -567,6 +584,23 @@ def track_comparison(
 def _check_controller(name: str) -> None:
     if name not in CONTROLLERS:
         raise ControllerError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+
+
+def keep_partial(exc: BaseException, stem: Path) -> None:
+    """Save the record a stopped simulation attached to ``exc`` as ``stem``.npz/.csv.
+
+    The files are named on ``exc.kept`` (the record and the paths) for the
+    command line to report; a failed save never replaces the interrupt.
+    """
+    res = partial_result(exc)
+    if res is None or len(res.times) == 0:
+        return
+    try:
+        files = _save_run(res, stem)
+    except (ParallelLQRError, OSError):
+        return
+    with contextlib.suppress(AttributeError, TypeError):
+        exc.kept = (res, files)  # type: ignore[attr-defined]
 
 
 def _save_run(res: SimulationResult, stem: Path) -> list[Path]:

@@ -1,44 +1,142 @@
 """Command line: ``parallel-lqr`` (also ``python -m parallel_lqr``).
 
-A thin layer over the Python API.  Every error of the package ends as one line
-on standard error and exit status 2, never as a traceback.
+A thin layer over the Python API.  Every error ends as one line on standard
+error and exit status 2, never as a traceback: the package's own errors, and
+``OSError``, ``ValueError`` (``LinAlgError`` included), ``ArithmeticError``,
+``MemoryError`` and ``RecursionError`` from below.  Within a command, no input
+file is ever written over (:func:`parallel_lqr.files.command_scope`), and JSON
+output is strict (``null`` for non-finite values).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import contextlib
+import signal
 import sys
-from collections.abc import Sequence
-from typing import Any
+import threading
+import warnings
+from collections.abc import Iterator, Sequence
+from typing import Any, NoReturn
 
 import numpy as np
 
+from parallel_lqr import arguments as types
 from parallel_lqr.errors import ParallelLQRError
+from parallel_lqr.files import (
+    check_out_dir,
+    check_output,
+    command_scope,
+    json_text,
+    short,
+    write_file,
+)
+
+MAX_MESSAGE = 300
+"""Longest error line printed [characters]."""
+
+_ERRORS = (
+    ParallelLQRError,
+    OSError,
+    ValueError,
+    ArithmeticError,
+    MemoryError,
+    RecursionError,
+)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     parser = _parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, or a bad argument (one line already printed)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    with command_scope(), warnings.catch_warnings(), _stop_signals():
+        warnings.showwarning = _show_warning
+        try:
+            return int(args.func(args) or 0)
+        except _ERRORS as exc:
+            print(error_line(exc), file=sys.stderr)
+            return 2
+        except KeyboardInterrupt as exc:
+            print(f"parallel-lqr: interrupted{_kept(exc)}", file=sys.stderr)
+            return 130
+        except Stopped as exc:
+            print(f"parallel-lqr: stopped by {exc.name}{_kept(exc)}", file=sys.stderr)
+            return 128 + exc.signum
+
+
+def _kept(exc: BaseException) -> str:
+    res, files = getattr(exc, "kept", (None, []))
+    if not files:
+        return ""
+    return f"; kept the run up to t = {res.times[-1]:.4g} s in {', '.join(map(str, files))}"
+
+
+class Stopped(BaseException):
+    """SIGTERM or SIGHUP arrived: unwinds like Ctrl-C, so every ``finally`` runs
+    (viewers stop their servers, pools their workers) before the command exits."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        self.name = signal.Signals(signum).name
+        super().__init__(self.name)
+
+
+@contextlib.contextmanager
+def _stop_signals() -> Iterator[None]:
+    """Turn SIGTERM and SIGHUP into :class:`Stopped` while a command runs (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, _frame: Any) -> None:
+        for sig in previous:  # a second signal ends the process at once
+            signal.signal(sig, signal.SIG_DFL)
+        raise Stopped(signum)
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
     try:
-        return int(args.func(args) or 0)
-    except ParallelLQRError as exc:
-        print(f"parallel-lqr: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("parallel-lqr: interrupted", file=sys.stderr)
-        return 130
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def error_line(exc: BaseException) -> str:
+    """One line of at most :data:`MAX_MESSAGE` characters for an error."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if not isinstance(exc, ParallelLQRError):
+        text = f"{type(exc).__name__}: {text}"
+    line = f"parallel-lqr: error: {text}"
+    return line if len(line) <= MAX_MESSAGE else line[: MAX_MESSAGE - 3] + "..."
+
+
+def _show_warning(message: Any, category: Any, *_: Any, **__: Any) -> None:
+    text = " ".join(str(message).split())
+    print(f"parallel-lqr: warning: {text}"[:MAX_MESSAGE], file=sys.stderr)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (the usage is one --help away)."""
+
+    def error(self, message: str) -> NoReturn:
+        line = f"{self.prog}: error: {' '.join(message.split())} (see --help)"
+        print(
+            line if len(line) <= MAX_MESSAGE else line[: MAX_MESSAGE - 3] + "...", file=sys.stderr
+        )
+        raise SystemExit(2)
 
 
 _ROBOT_HELP = "a shipped robot's name (see 'parallel-lqr robots') or a description YAML file"
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="parallel-lqr",
         description="Singularity-robust LQR control of parallel robots.",
     )
@@ -61,17 +159,21 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("robot", help=_ROBOT_HELP)
     p.add_argument("--pose", help="pose to hold (default: upright, else the first pose)")
-    p.add_argument("--duration", type=float, default=30.0, help="run length [s] (30)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the push magnitudes (0)")
-    p.add_argument("--disturbance-max", type=float, default=15.0, help="pushes ~ U(-F, 0) N (15)")
-    p.add_argument("--rate", type=float, default=1000.0, help="controller rate [Hz] (1000)")
+    p.add_argument("--duration", type=types.duration, default=30.0, help="run length [s] (30)")
+    p.add_argument("--seed", type=types.seed, default=0, help="seed of the push magnitudes (0)")
+    p.add_argument(
+        "--disturbance-max", type=types.force, default=15.0, help="pushes ~ U(-F, 0) N (15)"
+    )
+    p.add_argument("--rate", type=types.rate, default=1000.0, help="controller rate [Hz] (1000)")
     p.add_argument("--controller", choices=["lqr", "ct", "both"], default="lqr")
-    p.add_argument("--trials", type=int, default=0, help="robustness campaign over N seeds")
+    p.add_argument("--trials", type=types.trials, help="robustness campaign over N >= 1 seeds")
     _campaign_arguments(p)
-    p.add_argument("--mass-scale", type=float, default=1.0, help="plant mass error factor")
-    p.add_argument("--length-scale", type=float, default=1.0, help="plant length error factor")
-    p.add_argument("--noise", type=float, default=0.0, help="measurement noise on q [rad]")
-    p.add_argument("--delay", type=int, default=0, help="control delay [periods]")
+    p.add_argument("--mass-scale", type=types.scale, default=1.0, help="plant mass error factor")
+    p.add_argument(
+        "--length-scale", type=types.scale, default=1.0, help="plant length error factor"
+    )
+    p.add_argument("--noise", type=types.noise, default=0.0, help="measurement noise on q [rad]")
+    p.add_argument("--delay", type=types.delay, default=0, help="control delay [periods]")
     p.add_argument("--no-effort-limit", action="store_true", help="do not saturate")
     p.add_argument("--out", default="parallel-lqr-stabilize", help="output folder")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -87,14 +189,18 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("robot", help=_ROBOT_HELP)
     p.add_argument("--trajectory", help="reference (.npz or .csv); default: the robot's throw.npz")
     p.add_argument("--controller", choices=["lqr", "ct", "both"], default="both")
-    p.add_argument("--seed", type=int, default=0, help="seed of the push magnitudes (0)")
-    p.add_argument("--disturbance-max", type=float, default=10.0, help="|push| <= F N (10)")
-    p.add_argument("--rate", type=float, default=1000.0, help="controller rate [Hz] (1000)")
-    p.add_argument("--trials", type=int, default=0, help="campaign over N seeds")
+    p.add_argument("--seed", type=types.seed, default=0, help="seed of the push magnitudes (0)")
+    p.add_argument("--disturbance-max", type=types.force, default=10.0, help="|push| <= F N (10)")
+    p.add_argument("--rate", type=types.rate, default=1000.0, help="controller rate [Hz] (1000)")
+    p.add_argument("--trials", type=types.trials, help="campaign over N >= 1 seeds")
     _campaign_arguments(p)
     p.add_argument("--effort-limit", action="store_true", help="saturate at the URDF effort limits")
     p.add_argument("--out", default="parallel-lqr-track", help="output folder")
-    p.add_argument("--html", help="also write a standalone HTML animation (LQR run)")
+    p.add_argument(
+        "--html",
+        help="also write a standalone HTML animation of the first controller's run "
+        "(the others go to OUT/track_<controller>.html)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_track)
 
@@ -104,7 +210,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("robot", help=_ROBOT_HELP)
     p.add_argument("--task", choices=sorted(_TASKS), default="throw", help="task to plan (throw)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the initial perturbation")
+    p.add_argument("--seed", type=types.seed, default=0, help="seed of the initial perturbation")
     p.add_argument("--out", required=True, help="trajectory file to write (.npz or .csv)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_plan)
@@ -118,9 +224,13 @@ def _parser() -> argparse.ArgumentParser:
         epilog="example: parallel-lqr singularities robots/five_bar/five_bar.yaml --write-poses",
     )
     p.add_argument("robot", help="robot description YAML file")
-    p.add_argument("--samples", type=int, default=48, metavar="N", help="random seeds (48)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random samples (0)")
-    p.add_argument("--max-poses", type=int, default=8, metavar="N", help="at most N poses (8)")
+    p.add_argument(
+        "--samples", type=types.count(1), default=48, metavar="N", help="random seeds (48)"
+    )
+    p.add_argument("--seed", type=types.seed, default=0, help="seed of the random samples (0)")
+    p.add_argument(
+        "--max-poses", type=types.count(1), default=8, metavar="N", help="at most N poses (8)"
+    )
     p.add_argument(
         "--write-poses",
         action="store_true",
@@ -140,7 +250,9 @@ def _parser() -> argparse.ArgumentParser:
     law = p.add_mutually_exclusive_group()
     law.add_argument("--pose", help="fixed-point law at this pose (default: upright, else first)")
     law.add_argument("--trajectory", metavar="FILE", help="trajectory law along this reference")
-    p.add_argument("--rate", type=float, help="discrete-time design at this rate [Hz] (--pose)")
+    p.add_argument(
+        "--rate", type=types.rate, help="discrete-time design at this rate [Hz] (--pose)"
+    )
     _weight_options(p)
     p.add_argument("--prefix", default="plqr", help="prefix of the C names and files (plqr)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -153,7 +265,9 @@ def _parser() -> argparse.ArgumentParser:
     group.add_argument("--run", help="simulation record (.npz) to play")
     group.add_argument("--trajectory", help="trajectory (.npz/.csv) to play")
     p.add_argument("--html", help="write a standalone HTML file instead of serving")
-    p.add_argument("--exit-after", type=float, default=None, help="stop serving after S seconds")
+    p.add_argument(
+        "--exit-after", type=types.seconds, default=None, help="stop serving after S seconds"
+    )
     p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser(
@@ -181,7 +295,7 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 
     rows = robots_report()
     if args.json:
-        print(json.dumps(rows))
+        print(json_text(rows))
         return 0
     table = [("name", "mobility", "actuators", "poses", "file")]
     for r in rows:
@@ -205,7 +319,7 @@ def _campaign_arguments(p: argparse.ArgumentParser) -> None:
         "--scheduler", metavar="ADDRESS", help="with --trials: run on this Dask scheduler"
     )
     p.add_argument(
-        "--workers", type=int, default=None, help="with --trials: local processes (all cores)"
+        "--workers", type=types.count(1), help="with --trials: local processes (all cores)"
     )
     p.add_argument(
         "--resume", action="store_true", help="with --trials: complete the campaign in --out"
@@ -217,7 +331,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     report = check_report(args.robot, args.pose)
     if args.json:
-        print(json.dumps(report))
+        print(json_text(report))
         return 0
     print(f"robot            {report['name']}")
     print(f"nq / nv / nu     {report['nq']} / {report['nv']} / {report['nu']}")
@@ -271,8 +385,9 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
     from parallel_lqr.robot import load_robot
 
     robot = load_robot(args.robot)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_out_dir(Path(args.out))
+    if args.html:
+        check_output(args.html, "animation (--html)")
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     reports: dict[str, Any] = {}
     if args.trials:
@@ -309,9 +424,9 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
     summary = dict(reports[controllers[0]])
     if len(controllers) > 1:
         summary["ct"] = reports["ct"]
-    (out / "stabilize.json").write_text(json.dumps(summary, indent=2))
+    write_file(out / "stabilize.json", json_text(summary, indent=2), "summary")
     if args.json:
-        print(json.dumps(summary))
+        print(json_text(summary))
     else:
         for name, rep in reports.items():
             print(
@@ -330,6 +445,10 @@ def _cmd_track(args: argparse.Namespace) -> int:
 
     robot = load_robot(args.robot)
     reference = _reference(robot, args.trajectory)
+    if not args.trials:
+        check_out_dir(Path(args.out))
+        if args.html:
+            check_output(args.html, "animation (--html)")
     options = TrackOptions(
         seed=args.seed,
         max_force=args.disturbance_max,
@@ -350,7 +469,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
         progress=not args.json,
     )
     if args.json:
-        print(json.dumps(summary))
+        print(json_text(summary))
     else:
         for name in controllers:
             rep = summary[name]
@@ -414,9 +533,9 @@ def _campaign(
     summary = dict(reports[controllers[0]]) if case == "hold" else reports
     if case == "hold" and len(controllers) > 1:
         summary["ct"] = reports["ct"]
-    (out / summary_name).write_text(json.dumps(summary, indent=2))
+    write_file(out / summary_name, json_text(summary, indent=2), "summary")
     if args.json:
-        print(json.dumps(summary))
+        print(json_text(summary))
         return 0
     key = "recovery_rate" if case == "hold" else "success_rate"
     for name, rep in reports.items():
@@ -429,10 +548,16 @@ _TASKS = {"throw": "throw_task"}
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from parallel_lqr import planning
+    from parallel_lqr.errors import TrajectoryError
     from parallel_lqr.robot import load_robot
 
     robot = load_robot(args.robot)
+    if Path(args.out).suffix not in (".npz", ".csv"):
+        raise TrajectoryError(f"--out {short(args.out)}: expected a .npz or .csv file name")
+    check_output(args.out, "trajectory (--out)")
     problem = getattr(planning, _TASKS[args.task])(robot, seed=args.seed)
     plan = problem.solve(robot, progress=not args.json)
     path = plan.trajectory.save(args.out)
@@ -452,7 +577,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         "message": plan.message,
     }
     if args.json:
-        print(json.dumps(summary))
+        print(json_text(summary))
     else:
         print(
             f"{args.task}: success={summary['success']}, crossings at "
@@ -477,13 +602,8 @@ def _reference(robot: Any, path: str | None) -> Any:
                 "'parallel-lqr plan'"
             )
         path = str(default)
-    reference = Trajectory.load(Path(path), nx=robot.nx)
-    if reference.nx != robot.nx or reference.nu != robot.nu:
-        raise TrajectoryError(
-            f"{path}: the trajectory has {reference.nx} states and {reference.nu} actions, "
-            f"{robot.name} needs {robot.nx} and {robot.nu}"
-        )
-    return reference
+    reference = Trajectory.load(Path(path), nx=robot.nx, nu=robot.nu)
+    return reference.on_manifold(robot, str(path))
 
 
 def _cmd_singularities(args: argparse.Namespace) -> int:
@@ -498,7 +618,7 @@ def _cmd_singularities(args: argparse.Namespace) -> int:
     if args.json:
         out = search.as_dict()
         out["written"] = written
-        print(json.dumps(out))
+        print(json_text(out))
         return 0
     print(
         f"{robot.name}: {len(search.poses)} forward-singular pose(s) from {search.seeds} seeds "
@@ -565,7 +685,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
         reference_name=args.trajectory,
     )
     if args.json:
-        print(json.dumps(summary))
+        print(json_text(summary))
     else:
         print(
             f"{summary['law']} law of {robot.name}: wrote {summary['header']}, {summary['source']}"
@@ -581,13 +701,15 @@ def _cmd_view(args: argparse.Namespace) -> int:
     from parallel_lqr.viewer import animate_states, robot_viewer, viewer_singularity
 
     robot = load_robot(args.robot)
+    if args.html:
+        check_output(args.html, "page (--html)")
+    res = SimulationResult.load(args.run, nx=robot.nx) if args.run else None
+    ref = _reference(robot, args.trajectory) if args.trajectory else None
     viewer = robot_viewer(robot, server=args.html is None)
     try:
-        if args.run:
-            res = SimulationResult.load(args.run)
+        if res is not None:
             animate_states(viewer, robot, res.times, res.states, forces=res.forces)
-        elif args.trajectory:
-            ref = _reference(robot, args.trajectory)
+        elif ref is not None:
             animate_states(viewer, robot, ref.times, ref.states)
         else:
             q = robot.pose(args.pose)
@@ -612,7 +734,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         quick=args.quick,
         log=lambda line: print(line, file=sys.stderr, flush=True),
     )
-    print(json.dumps(results) if args.json else format_report(results))
+    print(json_text(results) if args.json else format_report(results))
     return 0
 
 
@@ -623,5 +745,5 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     summary = run_demo(Path(args.out), progress=not args.json)
     if args.json:
-        print(json.dumps(summary))
+        print(json_text(summary))
     return 0

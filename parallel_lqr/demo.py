@@ -9,11 +9,11 @@ Writes figures (PNG + SVG), standalone HTML animations, the run records and
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 from parallel_lqr.cases import HoldOptions, TrackOptions, hold_run, track_comparison
+from parallel_lqr.files import check_out_dir, json_text, write_file
 from parallel_lqr.robot import load_robot
 from parallel_lqr.trajectory import Trajectory
 
@@ -22,7 +22,7 @@ def run_demo(out: Path, *, progress: bool = True) -> dict[str, Any]:
     """Run both test cases and write everything into ``out``; returns the summary."""
     from tqdm import tqdm
 
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_out_dir(out)
     robot = load_robot("five_bar")  # the shipped robot, from the source tree or the wheel
     throw = robot.description.path.parent / "throw.npz"
     steps = ["case A: LQR", "case A: computed torque", "case B: LQR and computed torque"]
@@ -47,13 +47,13 @@ def run_demo(out: Path, *, progress: bool = True) -> dict[str, Any]:
             ["lqr", "ct"],
             TrackOptions(),
             out / "case_b",
-            html=out / "case_b.html",
+            html={"lqr": out / "case_b.html", "ct": out / "case_b_ct.html"},
         )
     else:
         summary["case_b"] = {"missing": f"{throw} not found: case B needs the stored throw"}
     bar.update(1)
     bar.close()
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_file(out / "summary.json", json_text(summary, indent=2), "summary")
     if progress:
         print(table(summary))
     return summary

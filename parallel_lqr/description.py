@@ -10,13 +10,18 @@ Two YAML dialects are read by :func:`load_description`:
   ``UJOINT_AB`` and ``FIXED`` joint types to the native ``spherical``,
   ``universal_ab`` and ``fixed`` of ``joint_types`` (see :mod:`parallel_lqr.joints`).
 
-This module only checks the YAML itself (keys, types, shapes); names of joints
-and frames are checked against the URDF by :mod:`parallel_lqr.robot`.  YAML is
-read with ``yaml.safe_load``: a description file never executes code.
+This module only checks the YAML itself (keys, types, shapes, finite numbers
+in sane ranges); names of joints and frames are checked against the URDF by
+:mod:`parallel_lqr.robot`.  YAML is read with a subclass of PyYAML's safe
+loader, so a description file never executes code, and that loader also
+refuses duplicate keys, nesting deeper than :data:`MAX_DEPTH` and documents
+that expand (through aliases) to more than :data:`MAX_NODES` nodes.  Values
+quoted in messages are cut short.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,7 +29,8 @@ from typing import Any, Literal
 
 import yaml
 
-from parallel_lqr.errors import RobotDescriptionError
+from parallel_lqr.errors import FileError, RobotDescriptionError
+from parallel_lqr.files import MAX_TEXT_BYTES, read_text, short
 from parallel_lqr.joints import JOINT_TYPES
 from parallel_lqr.registry import robot_path
 
@@ -56,6 +62,18 @@ GEPETTO_JOINT_TYPES = {
 CLOSURE_KEYS = ("name", "type", "frame_a", "offset_a", "frame_b", "offset_b")
 WEIGHT_KEYS = ("k_q", "k_v", "k_u")
 POSE_LONG_KEYS = ("joints", "preload")
+
+MAX_DEPTH = 32
+"""Deepest nesting of YAML collections accepted in a description."""
+
+MAX_NODES = 100_000
+"""Most YAML nodes a description may expand to, aliases counted at their full size."""
+
+MAX_LENGTH = 1e3
+"""Largest magnitude of a length, joint value or gravity component [m, rad, m/s^2]."""
+
+MAX_EFFORT = 1e9
+"""Largest magnitude of a preload [N m] or an LQR weight."""
 
 
 @dataclass(frozen=True)
@@ -170,13 +188,11 @@ def load_description(path: str | Path) -> RobotDescription:
     """
     path = robot_path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RobotDescriptionError(path, None, "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotDescriptionError(path, None, f"cannot read the file ({exc})") from None
+        text = read_text(path, "file", MAX_TEXT_BYTES)
+    except FileError as exc:
+        raise RobotDescriptionError(path, None, exc.reason) from None
     try:
-        data = yaml.safe_load(text)
+        data = _safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -238,7 +254,9 @@ def _parse_gepetto(path: Path, data: Mapping[str, Any]) -> RobotDescription:
         )
     if not isinstance(types, list) or len(types) != len(pairs):
         raise RobotDescriptionError(
-            path, "type", f"expected a list of {len(pairs)} entries '3d' or '6d', got {types!r}"
+            path,
+            "type",
+            f"expected a list of {len(pairs)} entries '3d' or '6d', got {short(types)}",
         )
     closures = []
     for i, (pair, kind) in enumerate(zip(pairs, types, strict=True)):
@@ -246,11 +264,13 @@ def _parse_gepetto(path: Path, data: Mapping[str, Any]) -> RobotDescription:
             isinstance(pair, list) and len(pair) == 2 and all(isinstance(p, str) for p in pair)
         ):
             raise RobotDescriptionError(
-                path, f"closed_loop[{i}]", f"expected a pair of frame names, got {pair!r}"
+                path, f"closed_loop[{i}]", f"expected a pair of frame names, got {short(pair)}"
             )
         mapped = {"3d": "point", "6d": "frame"}.get(str(kind).lower())
         if mapped is None:
-            raise RobotDescriptionError(path, f"type[{i}]", f"expected '3d' or '6d', got {kind!r}")
+            raise RobotDescriptionError(
+                path, f"type[{i}]", f"expected '3d' or '6d', got {short(kind)}"
+            )
         closures.append(LoopClosureSpec(f"loop{i + 1}", mapped, pair[0], pair[1]))  # type: ignore[arg-type]
     joint_types = _gepetto_joint_types(path, data)
     data = dict(data)
@@ -309,29 +329,39 @@ def _common(
 ) -> RobotDescription:
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not name:
-        raise RobotDescriptionError(path, "name", f"expected a non-empty string, got {name!r}")
+        raise RobotDescriptionError(path, "name", f"expected a non-empty string, got {short(name)}")
     urdf_raw = data.get("urdf")
     if not isinstance(urdf_raw, str) or not urdf_raw:
         raise RobotDescriptionError(
-            path, "urdf", f"expected a file path relative to the YAML file, got {urdf_raw!r}"
+            path, "urdf", f"expected a file path relative to the YAML file, got {short(urdf_raw)}"
         )
     urdf = resolve_package_path(urdf_raw) if urdf_raw.startswith("package://") else None
     if urdf is None:
         urdf = (path.parent / urdf_raw).resolve()
-    if not urdf.is_file():
-        raise RobotDescriptionError(path, "urdf", f"URDF file not found: {urdf}")
+    try:
+        exists, regular = urdf.exists(), urdf.is_file()
+    except OSError as exc:
+        raise RobotDescriptionError(
+            path, "urdf", f"cannot use the URDF path {short(str(urdf), 120)} ({exc.strerror})"
+        ) from None
+    if not exists:
+        raise RobotDescriptionError(path, "urdf", f"URDF file not found: {short(str(urdf), 200)}")
+    if not regular:
+        raise RobotDescriptionError(
+            path, "urdf", f"expected a regular file as URDF: {short(str(urdf), 200)}"
+        )
     gravity = _vector(path, "gravity", data.get("gravity", [0.0, 0.0, -9.81]), 3)
     actuated = data[actuated_key]
     if not (isinstance(actuated, list) and actuated and all(isinstance(a, str) for a in actuated)):
         raise RobotDescriptionError(
-            path, actuated_key, f"expected a non-empty list of joint names, got {actuated!r}"
+            path, actuated_key, f"expected a non-empty list of joint names, got {short(actuated)}"
         )
     _check_unique(path, actuated_key, actuated, "actuated joints")
     poses = _parse_poses(path, data.get("poses", {}))
     end_effector = data.get("end_effector")
     if end_effector is not None and not isinstance(end_effector, str):
         raise RobotDescriptionError(
-            path, "end_effector", f"expected a frame name, got {end_effector!r}"
+            path, "end_effector", f"expected a frame name, got {short(end_effector)}"
         )
     weights = {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
     raw_weights = data.get("weights", {})
@@ -341,13 +371,13 @@ def _common(
         )
     _check_keys(path, "weights", raw_weights, dict.fromkeys(WEIGHT_KEYS, "LQR weight"))
     for key, value in raw_weights.items():
-        weights[key] = _number(path, f"weights.{key}", value)
+        weights[key] = _number(path, f"weights.{key}", value, MAX_EFFORT)
         if weights[key] < 0 or (key == "k_u" and weights[key] == 0):
             raise RobotDescriptionError(
                 path,
                 f"weights.{key}",
                 f"expected a {'positive' if key == 'k_u' else 'non-negative'} number, "
-                f"got {value!r}",
+                f"got {short(value)}",
             )
     return RobotDescription(
         path=path.resolve(),
@@ -400,16 +430,16 @@ def _parse_closure(path: Path, key: str, item: Any, index: int) -> LoopClosureSp
     kind = item["type"]
     if kind not in ("point", "frame"):
         raise RobotDescriptionError(
-            path, f"{key}.type", f"expected 'point' or 'frame', got {kind!r}"
+            path, f"{key}.type", f"expected 'point' or 'frame', got {short(kind)}"
         )
     for frame_key in ("frame_a", "frame_b"):
         if not isinstance(item[frame_key], str) or not item[frame_key]:
             raise RobotDescriptionError(
-                path, f"{key}.{frame_key}", f"expected a frame name, got {item[frame_key]!r}"
+                path, f"{key}.{frame_key}", f"expected a frame name, got {short(item[frame_key])}"
             )
     name = item.get("name", f"loop{index + 1}")
     if not isinstance(name, str) or not name:
-        raise RobotDescriptionError(path, f"{key}.name", f"expected a string, got {name!r}")
+        raise RobotDescriptionError(path, f"{key}.name", f"expected a string, got {short(name)}")
     return LoopClosureSpec(
         name=name,
         type=kind,
@@ -436,7 +466,7 @@ def _parse_poses(path: Path, raw: Any) -> dict[str, PoseSpec]:
             if "preload" in spec:
                 value = spec["preload"]
                 values = value if isinstance(value, list) else [value]
-                preload = tuple(_number(path, f"{key}.preload", v) for v in values)
+                preload = tuple(_number(path, f"{key}.preload", v, MAX_EFFORT) for v in values)
             spec = spec["joints"]
             key = f"{key}.joints"
         if not isinstance(spec, Mapping):
@@ -463,14 +493,26 @@ def _check_unique(path: Path, key: str, names: list[str], what: str) -> None:
     seen: set[str] = set()
     for name in names:
         if name in seen:
-            raise RobotDescriptionError(path, key, f"duplicate {what}: {name!r}")
+            raise RobotDescriptionError(path, key, f"duplicate {what}: {short(name)}")
         seen.add(name)
 
 
-def _number(path: Path, key: str, value: Any) -> float:
+def _number(path: Path, key: str, value: Any, bound: float = MAX_LENGTH) -> float:
+    """A finite number of magnitude at most ``bound``, as a float."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise RobotDescriptionError(path, key, f"expected a number, got {value!r}")
-    return float(value)
+        raise RobotDescriptionError(path, key, f"expected a number, got {short(value)}")
+    if isinstance(value, int) and abs(value) > 2**53:
+        raise RobotDescriptionError(
+            path, key, f"expected a number of magnitude at most {bound:g}, got {short(value)}"
+        )
+    number = float(value)
+    if not math.isfinite(number):
+        raise RobotDescriptionError(path, key, f"expected a finite number, got {number}")
+    if abs(number) > bound:
+        raise RobotDescriptionError(
+            path, key, f"expected a number of magnitude at most {bound:g}, got {number:g}"
+        )
+    return number
 
 
 def _pose_value(path: Path, key: str, value: Any) -> float | tuple[float, ...]:
@@ -480,10 +522,102 @@ def _pose_value(path: Path, key: str, value: Any) -> float | tuple[float, ...]:
     return _number(path, key, value)
 
 
-def _vector(path: Path, key: str, value: Any, size: int) -> tuple[float, ...]:
+def _vector(
+    path: Path, key: str, value: Any, size: int, bound: float = MAX_LENGTH
+) -> tuple[float, ...]:
     if not isinstance(value, list | tuple) or len(value) != size:
-        raise RobotDescriptionError(path, key, f"expected a list of {size} numbers, got {value!r}")
-    return tuple(_number(path, key, v) for v in value)
+        raise RobotDescriptionError(
+            path, key, f"expected a list of {size} numbers, got {short(value)}"
+        )
+    return tuple(_number(path, f"{key}[{i}]", v, bound) for i, v in enumerate(value))
+
+
+class _DescriptionLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing duplicate keys and over-deep nesting."""
+
+    _depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None,
+                    None,
+                    f"nesting deeper than {MAX_DEPTH} levels",
+                    self.peek_event().start_mark,
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            seen: set[Any] = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                    seen.add(key)
+                except TypeError:
+                    continue  # unhashable: the base class reports it
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {short(key)}", key_node.start_mark
+                    )
+        return super().construct_mapping(node, deep=deep)
+
+
+def _safe_load(text: str) -> Any:
+    """``yaml.safe_load`` with the limits of :class:`_DescriptionLoader` and :data:`MAX_NODES`."""
+    loader = _DescriptionLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_expansion(node)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
+def _check_expansion(root: Any) -> None:
+    """Refuse a node graph whose expanded size (aliases copied out) exceeds MAX_NODES."""
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+    stack = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        if id(node) in sizes:
+            continue
+        if not done and id(node) in open_nodes:  # reached again from its own subtree
+            raise yaml.composer.ComposerError(
+                None, None, "recursive alias (a collection that contains itself)", node.start_mark
+            )
+        children = (
+            [v for kv in node.value for v in kv]
+            if isinstance(node, yaml.MappingNode)
+            else node.value
+            if isinstance(node, yaml.SequenceNode)
+            else []
+        )
+        if done:
+            open_nodes.discard(id(node))
+            sizes[id(node)] = 1 + sum(sizes.get(id(c), 1) for c in children)
+            if sizes[id(node)] > MAX_NODES:
+                raise yaml.composer.ComposerError(
+                    None,
+                    None,
+                    f"the document expands to more than {MAX_NODES} nodes (aliases counted "
+                    "in full)",
+                    node.start_mark,
+                )
+            continue
+        open_nodes.add(id(node))
+        stack.append((node, True))
+        stack.extend((c, False) for c in children if id(c) not in sizes)
 
 
 def _kind(value: Any) -> str:

@@ -35,8 +35,26 @@ class RobotDescriptionError(ParallelLQRError, ValueError):
         self.reason = message
         where = str(self.path) if self.path is not None else "<description>"
         if key:
-            where += f": key '{key}'"
+            shown = key if len(key) <= 80 else key[:77] + "..."
+            where += f": key '{shown}'"
         super().__init__(f"{where}: {message}")
+
+
+class FileError(ParallelLQRError, ValueError):
+    """A file cannot be read or written as asked (missing, special, too large, an input).
+
+    Attributes
+    ----------
+    path:
+        The file at fault.
+    reason:
+        What was wrong.
+    """
+
+    def __init__(self, path: str | Path, message: str) -> None:
+        self.path = Path(path)
+        self.reason = message
+        super().__init__(f"{self.path}: {message}")
 
 
 class AssemblyError(RobotDescriptionError):

@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from parallel_lqr.files import write_file
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -98,8 +100,8 @@ def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     paths = [stem.with_suffix(".png"), stem.with_suffix(".svg")]
-    fig.savefig(paths[0], dpi=120)
-    fig.savefig(paths[1])
+    write_file(paths[0], lambda f: fig.savefig(f, format="png", dpi=120), "figure")
+    write_file(paths[1], lambda f: fig.savefig(f, format="svg"), "figure")
     _pyplot().close(fig)
     return paths
 

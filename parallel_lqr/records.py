@@ -2,17 +2,21 @@
 
 A record is written as ``.npz`` (every array, the names, and JSON metadata)
 or as ``.csv`` (one row per sample, a header of labels), chosen by the file
-suffix.
+suffix, through :func:`parallel_lqr.files.write_file` (a temporary file, then
+``os.replace``).
 """
 
 from __future__ import annotations
 
+import io
 import json
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from parallel_lqr.files import write_file
 
 
 def write_record(
@@ -41,13 +45,14 @@ def write_record(
     """
     path = Path(path)
     if path.suffix == ".npz":
-        np.savez_compressed(path, **arrays, meta=np.array(json_dumps(meta)))
-    elif path.suffix == ".csv":
+        everything = {**arrays, "meta": np.array(json_dumps(meta))}
+        return write_file(path, lambda f: np.savez_compressed(f, **everything), "record")
+    if path.suffix == ".csv":
         header, rows = table()
-        np.savetxt(path, rows, delimiter=",", header=",".join(header), comments="")
-    else:
-        raise error(f"{path}: expected a .npz or .csv file name")
-    return path
+        text = io.StringIO()
+        np.savetxt(text, rows, delimiter=",", header=",".join(header), comments="")
+        return write_file(path, text.getvalue(), "record")
+    raise error(f"{path}: expected a .npz or .csv file name")
 
 
 def names_array(names: tuple[str, ...]) -> np.ndarray:

@@ -51,6 +51,7 @@ from parallel_lqr.description import (
 from parallel_lqr.errors import AssemblyError, DynamicsError, RobotDescriptionError
 from parallel_lqr.joints import random_configuration, replace_joints, universal_names
 from parallel_lqr.linalg import min_norm_solve, numerical_rank
+from parallel_lqr.urdf import build_model, check_urdf, read_urdf
 
 ASSEMBLY_TOL = 1e-10
 """Residual norm below which a configuration counts as assembled [m, rad]."""
@@ -1040,18 +1041,12 @@ class ParallelRobot:
 def _build_model(description: RobotDescription, urdf_xml: str | None) -> pin.Model:
     path = description.urdf
     if urdf_xml is None:
-        try:
-            urdf_xml = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise RobotDescriptionError(path, None, f"cannot read the URDF ({exc})") from None
+        urdf_xml = read_urdf(path)
+    check_urdf(path, urdf_xml)
     # URDF 'continuous' joints become unbounded revolute joints with two
     # coordinates (cos, sin) in Pinocchio; this package keeps one angle per joint.
     urdf_xml = re.sub(r'type\s*=\s*"continuous"', 'type="revolute"', urdf_xml)
-    try:
-        model = pin.buildModelFromXML(urdf_xml)
-    except (RuntimeError, ValueError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise RobotDescriptionError(path, None, f"the URDF does not parse: {first}") from None
+    model = build_model(path, urdf_xml)
     replaced = description.joint_types
     if replaced:
         key = "joint_name" if description.dialect == "gepetto" else "joint_types"

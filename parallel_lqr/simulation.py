@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from parallel_lqr.errors import AssemblyError, DynamicsError, SimulationDiverged
+from parallel_lqr.errors import AssemblyError, DynamicsError, FileError, SimulationDiverged
+from parallel_lqr.files import read_npz, short
 from parallel_lqr.plant import Plant, as_plant
 from parallel_lqr.records import json_loads, names_array, write_record
 
@@ -219,28 +220,47 @@ class SimulationResult:
         return write_record(path, arrays, meta, table)
 
     @classmethod
-    def load(cls, path: str | Path) -> SimulationResult:
-        """Read a record written by :meth:`save` (``.npz``)."""
-        with np.load(Path(path), allow_pickle=False) as f:
+    def load(cls, path: str | Path, nx: int | None = None) -> SimulationResult:
+        """Read a record written by :meth:`save` (``.npz``); ``nx`` states per sample if given.
+
+        Raises
+        ------
+        FileError
+            Naming the file: missing, special, too large, not an npz archive,
+            or not a record (missing arrays, bad shapes, non-finite times).
+        """
+        path = Path(path)
+        f = read_npz(path, "simulation record")
+        try:
             meta = json_loads(str(f["meta"]))
+            times = np.asarray(f["times"], dtype=float)
+            states = np.asarray(f["states"], dtype=float)
+            n = times.shape[0] if times.ndim == 1 else -1
+            arrays = {k: np.asarray(f[k], dtype=float) for k in _RECORD_ARRAYS}
+            if n < 1 or any(a.shape[:1] != (n,) for a in arrays.values()) or states.ndim != 2:
+                raise ValueError("arrays of inconsistent lengths")
+            if not (np.all(np.isfinite(times)) and np.all(np.diff(times) > 0)):
+                raise ValueError("times not finite and increasing")
+            if nx is not None and states.shape[1] != nx:
+                raise ValueError(f"{states.shape[1]} states per sample, the robot has {nx}")
             return cls(
-                times=f["times"],
-                states=f["states"],
-                actions=f["actions"],
-                commanded=f["commanded"],
-                forces=f["forces"],
-                residuals=f["residuals"],
-                events=meta["events"],
+                **arrays,
+                events=list(meta["events"]),
                 disturbances=[
                     Disturbance(d["start"], d["duration"], tuple(d["force"]), d["frame"])
                     for d in meta["disturbances"]
                 ],
-                joint_names=tuple(f["joint_names"].tolist()),
-                actuated_names=tuple(f["actuated_names"].tolist()),
+                joint_names=tuple(str(n) for n in f["joint_names"].tolist()),
+                actuated_names=tuple(str(n) for n in f["actuated_names"].tolist()),
                 diverged_at=meta["diverged_at"],
                 plant=meta.get("plant", "pinocchio"),
                 plant_settings=meta.get("plant_settings", {}),
             )
+        except (KeyError, ValueError, TypeError, AttributeError) as exc:
+            raise FileError(path, f"not a simulation record ({short(str(exc))[1:-1]})") from None
+
+
+_RECORD_ARRAYS = ("times", "states", "actions", "commanded", "forces", "residuals")
 
 
 def simulate(
@@ -310,83 +330,122 @@ def simulate(
     bar = _progress(n_steps, options.progress)
     diverged_at = None
     message = ""
-    k = 0
-    for k in range(n_steps + 1):
-        t = k * dt
-        times[k] = t
-        states[k] = x
-        external: dict[Any, np.ndarray] = {}
-        for d in windows:
-            if d.active(t + 1e-12):
-                frame = frame_of[id(d)]
-                external[frame] = external.get(frame, 0) + _wrench(d.force)
-                forces[k] += np.asarray(d.force[:3])
-        if k == n_steps:
-            if k:
-                actions[k], commanded[k] = actions[k - 1], commanded[k - 1]
-            break
-        seen = x
-        if noise:
-            if add is None:
-                seen = x.copy()
-                seen[:nq] += noise * rng.standard_normal(nq)
-                seen[nq:] += 10 * noise * rng.standard_normal(nv)
-            else:
-                scale = np.repeat([noise, 10 * noise], nv)
-                seen = add(x, scale * rng.standard_normal(2 * nv))
-        u_cmd = np.asarray(controller(seen, t), dtype=float)
-        if delay:
-            queue.append(u_cmd)
-            u_cmd = queue.pop(0)
-        commanded[k] = u_cmd
-        u = u_cmd
-        if limit is not None:
-            u = np.clip(u_cmd, -limit, limit)
-            now = bool(np.any(u != u_cmd))
-            if now and not saturating:
-                events.append({"time": t, "kind": "saturation", "action": u_cmd.tolist()})
-            saturating = now
-        actions[k] = u
-        try:
-            x = plant.step(u, external, dt)
-            residuals[k + 1] = plant.residual(x)
-            if not math.isfinite(x @ x):
-                raise FloatingPointError("non-finite state")
-            if residuals[k + 1] > options.residual_limit:
-                raise FloatingPointError(f"constraint drift {residuals[k + 1]:.3g} in one step")
-            if np.abs(x[nq:]).max() > options.speed_limit:
-                raise FloatingPointError(f"joint speed above {options.speed_limit:g} rad/s")
-            x = plant.project(x)
-        except (FloatingPointError, AssemblyError, np.linalg.LinAlgError) as exc:
-            diverged_at = t + dt
-            message = str(exc)
-            events.append({"time": diverged_at, "kind": "divergence", "reason": message})
-            break
+    k = acted = filled = 0  # step, last step with its action, rows with their state
+
+    def record(n: int) -> SimulationResult:
+        return SimulationResult(
+            times=times[:n],
+            states=states[:n],
+            actions=actions[:n],
+            commanded=commanded[:n],
+            forces=forces[:n],
+            residuals=residuals[:n],
+            events=events,
+            disturbances=windows,
+            joint_names=model.configuration_names,
+            actuated_names=model.actuated_names,
+            diverged_at=diverged_at,
+            plant=plant.name,
+            plant_settings=dict(plant.settings),
+        )
+
+    try:
+        for k in range(n_steps + 1):
+            t = k * dt
+            times[k] = t
+            states[k] = x
+            filled = k + 1
+            external: dict[Any, np.ndarray] = {}
+            for d in windows:
+                if d.active(t + 1e-12):
+                    frame = frame_of[id(d)]
+                    external[frame] = external.get(frame, 0) + _wrench(d.force)
+                    forces[k] += np.asarray(d.force[:3])
+            if k == n_steps:
+                if k:
+                    actions[k], commanded[k] = actions[k - 1], commanded[k - 1]
+                break
+            seen = x
+            if noise:
+                if add is None:
+                    seen = x.copy()
+                    seen[:nq] += noise * rng.standard_normal(nq)
+                    seen[nq:] += 10 * noise * rng.standard_normal(nv)
+                else:
+                    scale = np.repeat([noise, 10 * noise], nv)
+                    seen = add(x, scale * rng.standard_normal(2 * nv))
+            u_cmd = np.asarray(controller(seen, t), dtype=float)
+            if delay:
+                queue.append(u_cmd)
+                u_cmd = queue.pop(0)
+            commanded[k] = u_cmd
+            u = u_cmd
+            if limit is not None:
+                u = np.clip(u_cmd, -limit, limit)
+                now = bool(np.any(u != u_cmd))
+                if now and not saturating:
+                    events.append({"time": t, "kind": "saturation", "action": u_cmd.tolist()})
+                saturating = now
+            actions[k] = u
+            acted = k
+            try:
+                x = plant.step(u, external, dt)
+                residuals[k + 1] = plant.residual(x)
+                if not math.isfinite(x @ x):
+                    raise FloatingPointError("non-finite state")
+                if residuals[k + 1] > options.residual_limit:
+                    raise FloatingPointError(f"constraint drift {residuals[k + 1]:.3g} in one step")
+                if np.abs(x[nq:]).max() > options.speed_limit:
+                    raise FloatingPointError(f"joint speed above {options.speed_limit:g} rad/s")
+                x = plant.project(x)
+            except (FloatingPointError, AssemblyError, np.linalg.LinAlgError) as exc:
+                diverged_at = t + dt
+                message = str(exc)
+                events.append({"time": diverged_at, "kind": "divergence", "reason": message})
+                break
+            if bar is not None:
+                bar.update(1)
+    except BaseException as exc:  # Ctrl-C, SIGTERM, or a controller or plant that raised
         if bar is not None:
-            bar.update(1)
+            bar.close()
+        last = filled - 1
+        if 0 < last and acted < last:  # the last row has its state, not its action yet
+            actions[last], commanded[last] = actions[last - 1], commanded[last - 1]
+        reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:200]
+        stopped = float(times[last]) if filled else 0.0
+        events.append({"time": stopped, "kind": "interrupted", "reason": reason})
+        attach_partial(exc, record(filled))
+        raise
     if bar is not None:
         bar.close()
-    n = k + 1 if diverged_at is not None else n_steps + 1
-    result = SimulationResult(
-        times=times[:n],
-        states=states[:n],
-        actions=actions[:n],
-        commanded=commanded[:n],
-        forces=forces[:n],
-        residuals=residuals[:n],
-        events=events,
-        disturbances=windows,
-        joint_names=model.configuration_names,
-        actuated_names=model.actuated_names,
-        diverged_at=diverged_at,
-        plant=plant.name,
-        plant_settings=dict(plant.settings),
-    )
+    result = record(k + 1 if diverged_at is not None else n_steps + 1)
     if diverged_at is not None and options.raise_on_divergence:
         raise SimulationDiverged(
             f"the simulation diverged at t = {diverged_at:.4g} s: {message}", result
         )
     return result
+
+
+def attach_partial(exc: BaseException, result: SimulationResult) -> None:
+    """Attach the record so far to an exception that stopped a simulation.
+
+    The exception keeps its type (a ``KeyboardInterrupt`` stays one, a
+    controller's own error too); the record is its ``partial_result``
+    attribute, and a note says so.
+    """
+    try:
+        exc.partial_result = result  # type: ignore[attr-defined]
+        exc.add_note(
+            f"simulate: the record up to t = {result.times[-1]:.6g} s is on .partial_result"
+        )
+    except (AttributeError, TypeError):  # an exception type that takes no attributes
+        pass
+
+
+def partial_result(exc: BaseException) -> SimulationResult | None:
+    """The record a simulation attached to ``exc`` when it stopped, or None."""
+    result = getattr(exc, "partial_result", None)
+    return result if isinstance(result, SimulationResult) else None
 
 
 def _wrench(force: Sequence[float]) -> np.ndarray:

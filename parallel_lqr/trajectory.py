@@ -1,7 +1,19 @@
-"""Reference trajectories x0(t), u0(t): storage, interpolation, files (.npz, CSV)."""
+"""Reference trajectories x0(t), u0(t): storage, interpolation, files (.npz, CSV).
+
+A :class:`Trajectory` holds only finite values, on strictly increasing finite
+knot times that start within :data:`MAX_TIME` of zero.  Files are read through
+:mod:`parallel_lqr.files` (regular files only, size-capped; an npz is checked
+member by member before it is inflated); a CSV needs its header line
+``t,q:...,v:...,u:...``.  :meth:`Trajectory.on_manifold` checks a reference
+against a robot's state manifold: within :data:`MANIFOLD_TOL` it is kept, up
+to :data:`PROJECT_TOL` it is projected with a warning saying by how much, and
+beyond it is refused.
+"""
 
 from __future__ import annotations
 
+import io
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -9,8 +21,22 @@ from typing import Any
 
 import numpy as np
 
-from parallel_lqr.errors import TrajectoryError
+from parallel_lqr.errors import FileError, TrajectoryError
+from parallel_lqr.files import MAX_DATA_BYTES, read_npz, read_text, short
 from parallel_lqr.records import json_loads, names_array, write_record
+
+MAX_TIME = 1e6
+"""Largest magnitude of a knot time [s] (start and end)."""
+
+MANIFOLD_TOL = 1e-6
+"""State-manifold residual ||F(x)|| up to which a reference is used as it is."""
+
+PROJECT_TOL = 1e-3
+"""Residual up to which a reference is projected onto the manifold (with a warning)."""
+
+
+class TrajectoryWarning(UserWarning):
+    """A reference was changed to be usable (projected onto the state manifold)."""
 
 
 @dataclass(frozen=True)
@@ -54,16 +80,37 @@ class Trajectory:
             actions = actions[:, None]
         if times.ndim != 1 or times.size < 2:
             raise TrajectoryError(f"expected at least 2 knot times, got shape {times.shape}")
-        if np.any(np.diff(times) <= 0):
-            raise TrajectoryError("knot times must be strictly increasing")
+        if states.ndim != 2 or actions.ndim != 2:
+            raise TrajectoryError(
+                f"expected 2-D states and actions, got shapes {states.shape} and {actions.shape}"
+            )
         if states.shape[0] != times.size or actions.shape[0] != times.size:
             raise TrajectoryError(
                 f"{times.size} times but {states.shape[0]} states and {actions.shape[0]} actions"
             )
+        for label, values in (("times", times), ("states", states), ("actions", actions)):
+            bad = ~np.isfinite(values)
+            if bad.any():
+                row = int(np.argwhere(bad)[0][0])
+                raise TrajectoryError(
+                    f"{label} must be finite; knot {row} (t = {times[row]:.6g}) has "
+                    f"{short(values[row].tolist())}"
+                )
+        if abs(times[0]) > MAX_TIME or abs(times[-1]) > MAX_TIME:
+            raise TrajectoryError(
+                f"knot times must lie within {MAX_TIME:g} s of zero, got {times[0]:.6g} to "
+                f"{times[-1]:.6g} s"
+            )
+        steps = np.diff(times)
+        if np.any(steps <= 0):
+            k = int(np.argmax(steps <= 0))
+            raise TrajectoryError(
+                f"knot times must be strictly increasing; knot {k + 1} (t = {times[k + 1]:.6g}) "
+                f"does not come after knot {k} (t = {times[k]:.6g})"
+            )
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "states", states)
         object.__setattr__(self, "actions", actions)
-        steps = np.diff(times)
         uniform = bool(np.allclose(steps, steps[0], rtol=1e-9, atol=1e-12))
         object.__setattr__(self, "_uniform", uniform)
 
@@ -141,37 +188,135 @@ class Trajectory:
         return write_record(path, arrays, self.meta, table, error=TrajectoryError)
 
     @classmethod
-    def load(cls, path: str | Path, nx: int | None = None) -> Trajectory:
-        """Read a trajectory written by :meth:`save` (``nx`` is needed for CSV without names)."""
+    def load(cls, path: str | Path, nx: int | None = None, nu: int | None = None) -> Trajectory:
+        """Read a trajectory written by :meth:`save`.
+
+        Parameters
+        ----------
+        path:
+            A ``.npz`` or ``.csv`` file.
+        nx, nu:
+            Expected numbers of states and actions (checked when given).
+
+        Raises
+        ------
+        TrajectoryError
+            Naming the file: missing or special file, too large, not an npz
+            archive, no CSV header, non-finite values, times not strictly
+            increasing, wrong sizes.
+        """
         path = Path(path)
-        if not path.is_file():
-            raise TrajectoryError(f"{path}: file not found")
         try:
             if path.suffix == ".npz":
-                with np.load(path, allow_pickle=False) as f:
-                    meta = json_loads(str(f["meta"])) if "meta" in f else {}
-                    return cls(
-                        f["times"],
-                        f["states"],
-                        f["actions"],
-                        tuple(f["joint_names"].tolist()) if "joint_names" in f else (),
-                        tuple(f["actuated_names"].tolist()) if "actuated_names" in f else (),
-                        meta,
-                    )
-            if path.suffix == ".csv":
-                header = path.read_text().splitlines()[0].split(",")
-                table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-                n_state = (
-                    nx if nx is not None else sum(1 for h in header if h.startswith(("q:", "v:")))
-                )
-                joints = tuple(h[2:] for h in header if h.startswith("q:"))
-                acts = tuple(h[2:] for h in header if h.startswith("u:"))
-                return cls(
-                    table[:, 0], table[:, 1 : 1 + n_state], table[:, 1 + n_state :], joints, acts
-                )
-        except (KeyError, ValueError, OSError) as exc:
-            raise TrajectoryError(f"{path}: not a trajectory file ({exc})") from None
-        raise TrajectoryError(f"{path}: expected a .npz or .csv file")
+                traj = cls._load_npz(path)
+            elif path.suffix == ".csv":
+                traj = cls._load_csv(path)
+            else:
+                raise TrajectoryError(f"{path}: expected a .npz or .csv file")
+        except FileError as exc:
+            raise TrajectoryError(str(exc)) from None
+        except TrajectoryError as exc:
+            text = str(exc)
+            raise TrajectoryError(
+                text if text.startswith(str(path)) else f"{path}: {text}"
+            ) from None
+        for label, want, got in (("states", nx, traj.nx), ("actions", nu, traj.nu)):
+            if want is not None and got != want:
+                raise TrajectoryError(f"{path}: expected {want} {label} per knot, got {got}")
+        return traj
+
+    @classmethod
+    def _load_npz(cls, path: Path) -> Trajectory:
+        f = read_npz(path, "trajectory file")
+        missing = [k for k in ("times", "states", "actions") if k not in f]
+        if missing:
+            raise TrajectoryError(
+                f"not a trajectory file: no {', '.join(missing)} (it has {short(sorted(f))})"
+            )
+        try:
+            meta = json_loads(str(f["meta"])) if "meta" in f else {}
+            names = tuple(str(n) for n in f["joint_names"].tolist()) if "joint_names" in f else ()
+            acts = (
+                tuple(str(n) for n in f["actuated_names"].tolist()) if "actuated_names" in f else ()
+            )
+            times, states, actions = (
+                np.asarray(f[k], dtype=float) for k in ("times", "states", "actions")
+            )
+        except (ValueError, TypeError, AttributeError) as exc:
+            raise TrajectoryError(f"not a trajectory file ({short(str(exc))[1:-1]})") from None
+        if not isinstance(meta, dict):
+            meta = {}
+        return cls(times, states, actions, names, acts, meta)
+
+    @classmethod
+    def _load_csv(cls, path: Path) -> Trajectory:
+        text = read_text(path, "trajectory file", MAX_DATA_BYTES)
+        lines = text.splitlines()
+        if not lines or not lines[0].strip():
+            raise TrajectoryError("empty CSV file; expected a header t,q:...,v:...,u:... and rows")
+        header = [h.strip() for h in lines[0].split(",")]
+        if header[0] != "t" or not all(h.startswith(("q:", "v:", "u:")) for h in header[1:]):
+            raise TrajectoryError(
+                "the first line must be the header t,q:<joint>,...,v:<joint>,...,u:<actuator>,...; "
+                f"got {short(lines[0])}"
+            )
+        kinds = [h[:2] for h in header[1:]]
+        if kinds != sorted(kinds, key=("q:", "v:", "u:").index):
+            raise TrajectoryError("header columns must come as t, then q:, then v:, then u:")
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # an empty table is an error, not a warning
+                table = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, ndmin=2)
+        except (ValueError, UserWarning) as exc:
+            raise TrajectoryError(f"not a numeric table ({short(str(exc))[1:-1]})") from None
+        if table.shape[1] != len(header):
+            raise TrajectoryError(
+                f"the header has {len(header)} columns, the rows have {table.shape[1]}"
+            )
+        n_state = sum(1 for k in kinds if k in ("q:", "v:"))
+        joints = tuple(h[2:] for h in header if h.startswith("q:"))
+        acts = tuple(h[2:] for h in header if h.startswith("u:"))
+        return cls(table[:, 0], table[:, 1 : 1 + n_state], table[:, 1 + n_state :], joints, acts)
+
+    def on_manifold(self, robot: Any, name: str = "reference") -> Trajectory:
+        """This reference, checked against ``robot``'s state manifold F(x) = 0.
+
+        Knots with ||F(x)|| <= :data:`MANIFOLD_TOL` are kept; if the largest
+        residual is at most :data:`PROJECT_TOL` every knot is projected and a
+        :class:`TrajectoryWarning` says by how much; beyond, the reference is
+        refused.
+
+        Parameters
+        ----------
+        robot:
+            A :class:`~parallel_lqr.robot.ParallelRobot` (anything with
+            ``state_constraint`` and ``project_state``).
+        name:
+            How the reference is named in messages (its file).
+        """
+        if self.nx != robot.nx:
+            raise TrajectoryError(f"{name}: expected {robot.nx} states per knot, got {self.nx}")
+        residuals = np.array([np.linalg.norm(robot.state_constraint(x)) for x in self.states])
+        worst = int(np.argmax(residuals))
+        if residuals[worst] <= MANIFOLD_TOL:
+            return self
+        if residuals[worst] > PROJECT_TOL:
+            raise TrajectoryError(
+                f"{name}: knot {worst} (t = {self.times[worst]:.6g} s) is off the state manifold "
+                f"by ||F(x)|| = {residuals[worst]:.3g}, more than {PROJECT_TOL:g}"
+            )
+        states = np.array([robot.project_state(x) for x in self.states])
+        moved = float(np.abs(states - self.states).max())
+        warnings.warn(
+            f"{name}: projected onto the state manifold (largest residual "
+            f"{residuals[worst]:.3g} at t = {self.times[worst]:.6g} s; states moved by up to "
+            f"{moved:.3g})",
+            TrajectoryWarning,
+            stacklevel=2,
+        )
+        return Trajectory(
+            self.times, states, self.actions, self.joint_names, self.actuated_names, dict(self.meta)
+        )
 
     def _state_labels(self) -> list[str]:
         # joint_names label the configuration entries; with ball joints nq > nv

@@ -109,7 +109,7 @@ def test_bad_offset_shape(tmp_path):
 
 def test_bad_gravity(tmp_path):
     with pytest.raises(
-        RobotDescriptionError, match=r"key 'gravity': expected a number, got 'down'"
+        RobotDescriptionError, match=r"key 'gravity\[1\]': expected a number, got 'down'"
     ):
         load_description(write(tmp_path, variant(gravity=[0, "down", 0])))
 

@@ -627,7 +627,10 @@ def test_export_command_writes_the_trajectory_law(tmp_path):
             ("--c", "{tmp}", "--trajectory", str(THROW), "--rate", "1000"),
             "the trajectory law has a continuous-time design only",
         ),
-        (("--c", "{tmp}", "--rate", "0"), "rate must be a positive number of Hz"),
+        (
+            ("--c", "{tmp}", "--rate", "0"),
+            r"argument --rate: expected a number in \[1, 1e\+06\] Hz",
+        ),
         (("--c", "{tmp}", "--pose", "nowhere"), "nowhere"),
         (("--c", "{tmp}", "--k-u", "-1"), "expected a finite weight >= 0"),
         (("--c", "{tmp}", "--k-q", "q9=1"), r"unknown joint\(s\) 'q9'"),

@@ -17,6 +17,7 @@ from parallel_lqr.simulation import (
     SimulationOptions,
     SimulationResult,
     paper_disturbances,
+    partial_result,
     simulate,
 )
 
@@ -162,3 +163,47 @@ def test_default_preload_recovers_a_15n_push_at_upright(five_bar):
         SimulationOptions(disturbances=[push], effort_limit=True),
     )
     assert np.abs(res.states[-1, :4] - eq.x[:4]).max() < 1e-3
+
+
+class _Fails:
+    """A controller holding zero torque that raises ``error`` once t reaches ``at``."""
+
+    def __init__(self, error: BaseException, at: float) -> None:
+        self.error, self.at = error, at
+
+    def __call__(self, x, t):
+        if t >= self.at - 1e-12:
+            raise self.error
+        return np.zeros(2)
+
+
+@pytest.mark.parametrize(
+    "error", [RuntimeError("gain table missing"), KeyboardInterrupt()], ids=["raises", "ctrl-c"]
+)
+def test_a_stopped_simulation_attaches_the_record_so_far(five_bar, error):
+    x0 = five_bar.state(five_bar.pose("home"))
+    with pytest.raises(type(error)) as info:
+        simulate(five_bar, _Fails(error, 0.05), x0, 1.0, SimulationOptions(rate=1000))
+    res = partial_result(info.value)
+    assert res is not None and info.value.partial_result is res
+    assert res.times.size == 51 and res.times[-1] == pytest.approx(0.05)
+    assert res.states.shape == (51, five_bar.nx) and np.all(np.isfinite(res.states))
+    assert res.actions.shape == (51, 2) and res.residuals.max() < 1e-6
+    assert res.events[-1]["kind"] == "interrupted"
+    assert res.events[-1]["reason"].startswith(type(error).__name__)
+    assert any("partial_result" in note for note in info.value.__notes__)
+    free = simulate(five_bar, lambda x, t: np.zeros(2), x0, 0.05, SimulationOptions(rate=1000))
+    assert np.allclose(res.states, free.states)  # the same run, cut where it stopped
+
+
+def test_an_exception_that_takes_no_attributes_still_propagates(five_bar):
+    x0 = five_bar.state(five_bar.pose("home"))
+
+    class Frozen(Exception):
+        __slots__ = ()
+
+        def __setattr__(self, name, value):
+            raise AttributeError(name)
+
+    with pytest.raises(Frozen):
+        simulate(five_bar, _Fails(Frozen(), 0.01), x0, 0.1, SimulationOptions(rate=1000))

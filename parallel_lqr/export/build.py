@@ -23,6 +23,7 @@ import numpy as np
 from parallel_lqr.errors import ExportError
 from parallel_lqr.export.codegen import NOT_FINITE, generate_c
 from parallel_lqr.export.law import ExportedLaw
+from parallel_lqr.files import write_file
 
 C_FLAGS = ("-std=c99", "-O2", "-Wall", "-Werror")
 """Flags every export is compiled with (the tests and :func:`load_compiled`)."""
@@ -101,8 +102,7 @@ def write_c(law: ExportedLaw, folder: str | Path, *, prefix: str = "plqr") -> CE
         folder.mkdir(parents=True, exist_ok=True)
         paths = {}
         for name, text in files.items():
-            paths[name] = folder / name
-            paths[name].write_text(text, encoding="utf-8")
+            paths[name] = write_file(folder / name, text, "C export")
     except OSError as exc:
         raise ExportError(f"{folder}: cannot write the C export ({exc})") from None
     return CExport(paths[f"{prefix}_law.h"], paths[f"{prefix}_law.c"], prefix, law)

@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from pinocchio.visualize import MeshcatVisualizer
 
 from parallel_lqr.errors import ViewerError
+from parallel_lqr.files import write_file
 from parallel_lqr.viewer.process import start_server, stop_server
 from parallel_lqr.viewer.recording import SceneRecorder
 from parallel_lqr.viewer.resample import resample
@@ -396,12 +397,7 @@ class RobotViewer:
 
     def save_html(self, path: str | Path) -> Path:
         """Write :meth:`static_html` to ``path`` and return the path."""
-        out = Path(path)
-        try:
-            out.write_text(self.static_html(), encoding="utf-8")
-        except OSError as exc:
-            raise ViewerError(f"cannot write {out}: {exc}") from exc
-        return out
+        return write_file(path, self.static_html(), "animation")
 
     def close(self) -> None:
         """Stop the server, if any.  The recorded scene stays available."""
