@@ -243,6 +243,7 @@ def _parse_native(path: Path, data: Mapping[str, Any]) -> RobotDescription:
 def _parse_gepetto(path: Path, data: Mapping[str, Any]) -> RobotDescription:
     allowed = {**GEPETTO_KEYS, **{k: v for k, v in NATIVE_KEYS.items() if k != "loop_closures"}}
     allowed.pop("actuated")
+    allowed.pop("joint_types")  # the dialect has its own joint_name / joint_type
     _check_keys(path, None, data, allowed)
     if "name_mot" not in data:
         raise RobotDescriptionError(path, "name_mot", "missing required key (actuated joints)")

@@ -711,22 +711,12 @@ class ParallelRobot:
                 )
             model_joint = self.model.joints[self.model.getJointId(joint)]
             iq = model_joint.idx_q
+            problem = _value_problem(model_joint.nq, value)
+            if problem:
+                raise DynamicsError(f"joint {joint!r}: {problem}")
             if model_joint.nq == 1:
-                if not np.isscalar(value):
-                    raise RobotDescriptionError(
-                        self.description.path,
-                        f"poses: {joint}",
-                        f"expected one number for this one-degree-of-freedom joint, got {value!r}",
-                    )
                 q[iq] = value
             else:
-                if np.shape(value) != (3,):
-                    raise RobotDescriptionError(
-                        self.description.path,
-                        f"poses: {joint}",
-                        "expected a rotation vector [rx, ry, rz] (rad) for this ball joint, "
-                        f"got {value!r}",
-                    )
                 quat = pin.Quaternion(pin.exp3(np.asarray(value, dtype=float)))
                 q[iq : iq + 4] = quat.coeffs()
         return q
@@ -766,6 +756,12 @@ class ParallelRobot:
                         self.description.path,
                         f"poses.{name}.{joint}",
                         f"unknown joint{hint}; joints are: {', '.join(self.joint_names)}",
+                    )
+                nq = self.model.joints[self.model.getJointId(joint)].nq
+                problem = _value_problem(nq, values[joint])
+                if problem:
+                    raise RobotDescriptionError(
+                        self.description.path, f"poses.{name}.{joint}", problem
                     )
             try:
                 guess = self.configuration(values)
@@ -975,7 +971,10 @@ class ParallelRobot:
         guesses = []
         for pose in self.description.poses.values():
             if set(pose.joints) <= set(self.joint_names):  # bad names are reported by pose()
-                guesses.append(self.configuration(pose.joints))
+                try:
+                    guesses.append(self.configuration(pose.joints))
+                except DynamicsError:  # a bad value, reported by pose() too
+                    pass
         guesses += [self._random_configuration(rng) for _ in range(4)]
         samples = []
         for guess in guesses:
@@ -1063,3 +1062,12 @@ def _build_model(description: RobotDescription, urdf_xml: str | None) -> pin.Mod
     if model.nv == 0:
         raise RobotDescriptionError(path, None, "the URDF has no movable joint")
     return model
+
+
+def _value_problem(nq: int, value: object) -> str:
+    """What is wrong with a pose value for a joint of nq coordinates ('' when nothing)."""
+    if nq == 1 and not np.isscalar(value):
+        return f"expected one number for this one-degree-of-freedom joint, got {value!r}"
+    if nq != 1 and np.shape(value) != (3,):
+        return f"expected a rotation vector [rx, ry, rz] (rad) for this ball joint, got {value!r}"
+    return ""
