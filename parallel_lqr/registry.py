@@ -1,9 +1,12 @@
 """The robots shipped with the package, found by name.
 
-Each shipped robot is a folder ``robots/<name>/`` holding ``<name>.yaml`` (and
-its URDF and data).  In a source checkout (or an editable install) that is the
-repository's top-level ``robots/``; in an installed wheel the same files are
-package data under ``parallel_lqr/robots/``.  :func:`robot_path` turns a name
+Each shipped robot is a native YAML description (one with a ``urdf`` key)
+directly in a folder ``robots/<folder>/``, named by its file's stem:
+``robots/five_bar/five_bar.yaml`` is ``five_bar``, and the variant beside it,
+``robots/five_bar/five_bar_ball.yaml``, is ``five_bar_ball``.  In a source
+checkout (or an editable install) ``robots/`` is the repository's top-level
+folder; in an installed wheel the same files are package data under
+``parallel_lqr/robots/``.  :func:`robot_path` turns a name
 (``"five_bar"``) or a path into the YAML file, so every function and command
 that takes a robot takes either.
 """
@@ -11,6 +14,8 @@ that takes a robot takes either.
 from __future__ import annotations
 
 from pathlib import Path
+
+import yaml
 
 from parallel_lqr.errors import RobotDescriptionError
 
@@ -31,11 +36,10 @@ def shipped_robots() -> dict[str, Path]:
     if root is None:
         return {}
     found = {}
-    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
-        yaml_file = folder / f"{folder.name}.yaml"
-        if yaml_file.is_file():
-            found[folder.name] = yaml_file
-    return found
+    for path in sorted(root.glob("*/*.yaml")):
+        if path.stem not in found and _is_description(path):
+            found[path.stem] = path
+    return dict(sorted(found.items()))
 
 
 def robot_path(robot: str | Path) -> Path:
@@ -59,6 +63,15 @@ def robot_path(robot: str | Path) -> Path:
         None,
         f"no such file, and no shipped robot has that name; shipped robots are: {names}",
     )
+
+
+def _is_description(path: Path) -> bool:
+    """A native robot description (not, e.g., a trajectory's metadata beside it)."""
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return False
+    return isinstance(data, dict) and "urdf" in data
 
 
 def _looks_like_name(robot: str | Path) -> bool:

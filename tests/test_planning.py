@@ -76,7 +76,7 @@ def test_stored_throw_stays_on_the_state_manifold(five_bar, throw):
 
 
 def test_stored_throw_respects_the_actuator_bound(five_bar, throw):
-    limit = five_bar.model.effortLimit[five_bar.actuated_v]
+    limit = five_bar.effort_limits()
     # linear between knots, so the knots bound the whole profile
     assert np.all(np.abs(throw.actions) <= limit)
     assert np.allclose(limit, 150.0)

@@ -54,7 +54,7 @@ def test_default_choice_uses_half_the_effort_and_gives_a_stable_loop(variant):
     q = variant.pose("upright")
     choice = choose_holding_action(variant, q)
     eq = choice.equilibrium
-    limit = variant.model.effortLimit[variant.actuated_v]
+    limit = variant.effort_limits()
     assert np.abs(eq.u).max() == pytest.approx(0.5 * limit.max(), rel=1e-6)
     assert abs(eq.preload[0]) == pytest.approx(headroom_preload(variant, eq), rel=1e-9)
     assert set(choice.candidates) == {eq.preload[0], -eq.preload[0]}

@@ -15,6 +15,7 @@ def test_every_shipped_robot_is_found_by_name():
     assert {"five_bar", "four_bar", "delta", "rrr_3", "cassie_leg", "double_pendulum"} <= set(
         shipped
     )
+    assert "five_bar_ball" in shipped and "throw" not in shipped  # variants yes, data no
     for name, path in shipped.items():
         assert path.name == f"{name}.yaml" and path.is_file()
         assert robot_path(name) == path

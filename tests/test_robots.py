@@ -116,7 +116,7 @@ def test_robot_tracks_a_short_reference_from_a_perturbed_start(case):
     r = robot(case.name)
     eq = holding_equilibrium(r, case.pose)
     hold = FixedPointLQR(r, eq, rate=1000.0)
-    amp = 0.05 * r.model.effortLimit[r.actuated_v]
+    amp = 0.05 * r.effort_limits()
     # a feasible reference: the held robot driven by an extra sinusoidal torque
     swing = simulate(
         r,
