@@ -32,7 +32,7 @@ users who integrate g themselves.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -208,6 +208,7 @@ class ConstrainedDynamics:
         self._rows = slice(int(rows[0]), int(rows[0] + rows.size)) if contiguous else rows
         self._eye = np.eye(self.model.nv)
         self._fext = [pin.Force.Zero() for _ in range(self.model.njoints)]
+        self._loaded: set[int] = set()  # joints whose entry of _fext is not zero
         self._frame_dual = {
             fid: (frame.parentJoint, frame.placement.toDualActionMatrix())
             for fid, frame in enumerate(self.model.frames)
@@ -293,6 +294,38 @@ class ConstrainedDynamics:
         if settings.iter >= self._max_iter:
             return self.forward(x, u, external).xdot
         return np.concatenate((v, a))
+
+    def field(
+        self, u: np.ndarray, external: External = None
+    ) -> Callable[[float, np.ndarray], np.ndarray]:
+        """The vector field ``f(t, x) = g(x, u)`` with ``u`` (and the wrenches) held.
+
+        What an integrator calls several times per control period: the checks of
+        ``u`` and S u are done once here, so each call is one Pinocchio
+        ``constraintDynamics`` and the same arithmetic as :meth:`g` (its results
+        are bit-identical).  With external wrenches or Baumgarte terms it is
+        :meth:`g` itself.
+        """
+        u = self._check_u(u)
+        if external or not self._exact:
+            return lambda _t, x: self.g(x, u, external)
+        tau = np.zeros(self.model.nv)
+        tau[self._actuated] = u
+        nq, shape, g = self._nq, self._x_shape, self.g
+        model, data = self.model, self.data_pin
+        models, datas, settings = self._pin_models_vec, self._pin_datas_vec, self._proximal
+        max_iter, solve = self._max_iter, pin.constraintDynamics
+
+        def f(_t: float, x: np.ndarray) -> np.ndarray:
+            if type(x) is not np.ndarray or x.shape != shape:
+                return g(x, u)
+            v = x[nq:]
+            a = solve(model, data, x[:nq], v, tau, models, datas, settings)
+            if settings.iter >= max_iter:
+                return g(x, u)
+            return np.concatenate((v, a))
+
+        return f
 
     def forward(self, x: np.ndarray, u: np.ndarray, external: External = None) -> ForwardDynamics:
         """Solve the KKT system at (x, u); also returns the constraint forces."""
@@ -394,50 +427,61 @@ class ConstrainedDynamics:
         u = self._check_u(u)
         model, robot, n = self.model, self.robot, self.model.nv
         kkt, j, gamma, h = self._terms(q, v)
-        wrenches = self._wrenches(external)
-        tau_ext = np.zeros(n)
+        wrenches = self._wrenches(external) if external else []
+        r = j.shape[0]
+        rhs0 = np.empty(n + r)
+        np.subtract(robot.S @ u, h, out=rhs0[:n])
         for fid, w in wrenches:
-            tau_ext += pin.getFrameJacobian(model, self.data, fid, LWA).T @ w
-        sol0 = _solve_symmetric(kkt, np.concatenate([robot.S @ u - h + tau_ext, -gamma]))
+            rhs0[:n] += pin.getFrameJacobian(model, self.data, fid, LWA).T @ w
+        np.negative(gamma, out=rhs0[n:])
+        sol0 = _solve_symmetric(kkt, rhs0)
         a, lam = sol0[:n], -sol0[n:]
 
         # world-fixed wrenches acting on the tree: constraint forces and external ones,
-        # as (frame, wrench, has a moment); point closures and forces have none
-        acting = [(fid, w, bool(w[3:].any())) for fid, w in wrenches]
+        # as (frame, force, moment or None); point closures and forces have no moment
+        acting = [(fid, w[:3], w[3:] if w[3:].any() else None) for fid, w in wrenches]
         full = np.zeros(robot.n_constraints)
         full[self._rows] = lam
         for c in robot.closures:
-            w = np.zeros(6)
-            w[: c.size] = full[c.rows[0] : c.rows[0] + c.size]
-            acting.append((c.frame_a, w, c.size == 6))
-            acting.append((c.frame_b, -w, c.size == 6))
+            row = c.rows[0]
+            f = full[row : row + 3]
+            m = full[row + 3 : row + 6] if c.size == 6 else None
+            acting.append((c.frame_a, f, m))
+            acting.append((c.frame_b, -f, None if m is None else -m))
 
-        # the kinematics of _terms (self.data, at q) give the frames' placements and Jacobians
+        # the kinematics of _terms (self.data, at q) give the frames' placements and Jacobians;
+        # the right-hand side of the derivative solve is assembled in place
         kin = self.data
+        rhs = np.empty((n + r, 2 * n + robot.nu))
+        correction = rhs[:n, :n]
+        correction[:] = 0.0
         joint_forces = np.zeros((model.njoints, 6))
-        correction = np.zeros((n, n))
-        for fid, w, moment in acting:
+        for fid, force, moment in acting:
             joint, dual = self._frame_dual[fid]
             rot_t = kin.oMf[fid].rotation.T
             jl = pin.getFrameJacobian(model, kin, fid, LOCAL)
             jw = jl[3:]
             # d(R^T w)/dq = [R^T w]x J_w: the wrench is fixed in the world, not in the body
-            f_lin = rot_t @ w[:3]
+            f_lin = rot_t @ force
             correction += jl[:3].T @ (pin.skew(f_lin) @ jw)
-            if moment:
-                f_ang = rot_t @ w[3:]
+            if moment is not None:
+                f_ang = rot_t @ moment
                 correction += jw.T @ (pin.skew(f_ang) @ jw)
                 joint_forces[joint] += dual @ np.concatenate([f_lin, f_ang])
             else:
                 joint_forces[joint] += dual[:, :3] @ f_lin
+        # only the joints that carry a wrench now, or carried one at the last call
         fext = self._fext
-        for jid in range(1, model.njoints):
+        loaded = {self._frame_dual[fid][0] for fid, _, _ in acting}
+        for jid in loaded | self._loaded:
             fext[jid].linear = joint_forces[jid, :3]
             fext[jid].angular = joint_forces[jid, 3:]
+        self._loaded = loaded
         data = self.data_d
         dtau_dq, dtau_dv, _ = pin.computeRNEADerivatives(model, data, q, v, a, fext)
-        dr1_dq = dtau_dq - correction
-        dr1_dv = dtau_dv
+        correction -= dtau_dq  # -dr1/dq
+        np.negative(dtau_dv, out=rhs[:n, n : 2 * n])  # -dr1/dv
+        rhs[:n, 2 * n :] = robot.S
 
         pin.computeForwardKinematicsDerivatives(model, data, q, v, a)
         dr2_dq = np.zeros((robot.n_constraints, n))
@@ -457,13 +501,9 @@ class ConstrainedDynamics:
             dr2_dq = dr2_dq + 2 * alpha * jv_dq + beta**2 * j
             dr2_dv = dr2_dv + 2 * alpha * j
 
-        r = j.shape[0]
-        rhs = np.zeros((n + r, 2 * n + robot.nu))
-        rhs[:n, :n] = -dr1_dq
-        rhs[:n, n : 2 * n] = -dr1_dv
-        rhs[n:, :n] = -dr2_dq
-        rhs[n:, n : 2 * n] = -dr2_dv
-        rhs[:n, 2 * n :] = robot.S
+        np.negative(dr2_dq, out=rhs[n:, :n])
+        np.negative(dr2_dv, out=rhs[n:, n : 2 * n])
+        rhs[n:, 2 * n :] = 0.0
         sol = _solve_symmetric(kkt, rhs)
         g_x = np.zeros((2 * n, 2 * n))
         g_x[:n, n:] = self._eye

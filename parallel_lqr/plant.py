@@ -16,7 +16,6 @@ g (Eq. 6), then a projection back onto the state manifold.
 from __future__ import annotations
 
 import math
-from functools import partial
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -133,7 +132,7 @@ class PinocchioPlant:
     def integrate(self, x: np.ndarray, u: np.ndarray, external: External, h: float) -> np.ndarray:
         """One RK4 step of g from ``x`` (no projection, no state kept), through the
         robot's retraction when nq != nv (ball joints)."""
-        return rk4_step(partial(_field, self._dyn.g, u, external), 0.0, x, h, self._add)
+        return rk4_step(self._dyn.field(u, external), 0.0, x, h, self._add)
 
     def residual(self, x: np.ndarray) -> float:
         drift = self.robot.state_constraint(x)
@@ -146,11 +145,6 @@ class PinocchioPlant:
         drift = value if last is x else self.residual(x)
         self._x = self.robot.project_state(x) if drift > PROJECTION_TOL else x
         return self._x
-
-
-def _field(g: Any, u: np.ndarray, external: External, t: float, x: np.ndarray) -> np.ndarray:
-    """The vector field over one control period (u held)."""
-    return g(x, u, external)
 
 
 def as_plant(plant: Plant | None, robot: ParallelRobot) -> Plant:

@@ -183,3 +183,16 @@ def test_g_through_pinocchio_equals_the_kkt_solve(five_bar, spatial_robot, seed)
         np.testing.assert_allclose(
             dynamics_of(robot).g(x, u, ext), dynamics_of(robot).forward(x, u, ext).xdot, atol=1e-10
         )
+
+
+def test_the_held_field_equals_g_bit_for_bit(five_bar):
+    dyn = dynamics_of(five_bar)
+    rng = np.random.default_rng(8)
+    u = rng.standard_normal(five_bar.nu)
+    field = dyn.field(u)
+    for _ in range(5):
+        q = five_bar.pose("home") + 0.1 * rng.standard_normal(4)
+        x = np.concatenate([q, rng.standard_normal(4)])
+        assert np.array_equal(field(0.0, x), dyn.g(x, u))
+    push = {five_bar.end_effector: np.array([1.0, 2.0, 0.0])}
+    assert np.array_equal(dyn.field(u, push)(0.0, x), dyn.g(x, u, push))
