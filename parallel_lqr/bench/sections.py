@@ -30,7 +30,7 @@ from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import Equilibrium, dynamics_of
 from parallel_lqr.errors import ParallelLQRError
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
-from parallel_lqr.plant import PinocchioPlant
+from parallel_lqr.plant import PROJECTION_TOL, PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import KinematicsSolution, ParallelRobot
 from parallel_lqr.simulation import SimulationOptions, simulate
@@ -239,7 +239,8 @@ def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]
         run = simulate(robot, controller, x0, duration, SimulationOptions(rate=RATE))
         elapsed.append(time.perf_counter() - start)
         drift = max(drift, float(run.residuals.max()))
-        projections = int(getattr(run, "projections", steps))
+        # the plant projects a step's state when its drift is above PROJECTION_TOL
+        projections = int(np.count_nonzero(run.residuals[1:] > PROJECTION_TOL))
     elapsed_arr = np.array(elapsed)
     rtf = duration / elapsed_arr
 
@@ -281,9 +282,13 @@ def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]
     )
     law_time = float(np.median(parts["controller"]))
     breakdown = {name: stats(values) for name, values in parts.items()}
-    accounted = sum(
-        float(np.median(parts[name]))
-        for name in ("rk4_step (4 g)", "project_state", "drift_check", "controller")
+    # the projection only runs on the steps whose drift is above its tolerance
+    accounted = (
+        sum(
+            float(np.median(parts[name]))
+            for name in ("rk4_step (4 g)", "drift_check", "controller")
+        )
+        + float(np.median(parts["project_state"])) * projections / steps
     )
     out: dict[str, Any] = {
         "pose": pose,
