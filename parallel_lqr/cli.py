@@ -607,9 +607,19 @@ def _reference(robot: Any, path: str | None) -> Any:
 
 
 def _cmd_singularities(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from parallel_lqr.errors import RobotDescriptionError
     from parallel_lqr.robot import load_robot
     from parallel_lqr.singularities import find_singular_poses, write_poses
 
+    if args.write_poses and not Path(args.robot).is_file():
+        raise RobotDescriptionError(
+            args.robot,
+            None,
+            "--write-poses edits the description file, and a shipped robot given by name is "
+            "the package's own: copy its folder and pass the path of your YAML",
+        )
     robot = load_robot(args.robot)
     search = find_singular_poses(
         robot, samples=args.samples, seed=args.seed, max_poses=args.max_poses

@@ -27,8 +27,11 @@ Each result carries the passive motion that the actuators cannot stop there
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import re
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -278,9 +281,18 @@ def write_poses(robot: ParallelRobot, poses: tuple[SingularPose, ...]) -> list[s
         raise RobotDescriptionError(
             path, "poses", "the edited description would not read back as written; left unchanged"
         )
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(edited, encoding="utf-8")
-    tmp.replace(path)
+    # the description is this command's input, edited on purpose: through a temporary
+    # file in its folder and os.replace, keeping its permissions, so a crash leaves it whole
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(edited)
+        os.chmod(tmp, path.stat().st_mode & 0o7777)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
     return [p.name for p in new]
 
 

@@ -201,3 +201,11 @@ def test_write_poses_gives_ball_joints_as_rotation_vectors_that_load_back(tmp_pa
         if pose.name in written:
             dq = again.difference(pose.configuration, again.pose(pose.name))
             assert np.abs(dq).max() < 1e-9  # the same configuration (a quaternion or its negative)
+
+
+def test_write_poses_refuses_a_shipped_robot_given_by_name(capsys):
+    before = FIVE_BAR.read_text()
+    assert main(["singularities", "five_bar", "--samples", "2", "--write-poses"]) == 2
+    err = capsys.readouterr().err
+    assert "copy its folder" in err and len(err.strip().splitlines()) == 1
+    assert FIVE_BAR.read_text() == before
