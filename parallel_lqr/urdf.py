@@ -218,11 +218,12 @@ def _check_link(path: Path, name: str, link: ET.Element) -> None:
     if mass_el is None:
         raise RobotDescriptionError(path, where, "<inertial> without <mass>")
     mass = _float(path, where, mass_el, "value", "mass")
-    if not mass > 0:
+    # zero is a massless link written out, as CAD exporters (onshape-to-robot) do
+    if not mass >= 0:
         raise RobotDescriptionError(
             path,
             where,
-            f"mass must be positive [kg], got {mass:g} (leave out <inertial> for a massless link)",
+            f"mass must be non-negative [kg], got {mass:g}",
         )
     inertia_el = inertial.find("inertia")
     if inertia_el is None:
@@ -239,11 +240,13 @@ def _check_link(path: Path, name: str, link: ET.Element) -> None:
         ]
     )
     moments = np.linalg.eigvalsh(matrix)
-    if not moments[0] > 0:
+    # semi-definite: a point mass (zero inertia) or a thin rod (one zero moment) is a
+    # physical body, and models written elsewhere use them (Gepetto's closure links)
+    if not moments[0] >= -1e-12 * max(1.0, float(abs(moments[2]))):
         raise RobotDescriptionError(
             path,
             where,
-            "inertia must be positive definite [kg m^2], got principal moments "
+            "inertia must be positive semi-definite [kg m^2], got principal moments "
             f"{', '.join(f'{m:.3g}' for m in moments)}",
         )
     if moments[0] + moments[1] < moments[2] * (1 - TRIANGLE_TOL):

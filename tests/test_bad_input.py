@@ -734,12 +734,7 @@ URDF_CASES = [
     Case(
         "mass-negative",
         urdf_sub(r'<mass value="1.0"/>', '<mass value="-1"/>'),
-        match=r"key 'link end_effector': mass must be positive",
-    ),
-    Case(
-        "mass-zero",
-        urdf_sub(r'<mass value="0.5"/>', '<mass value="0"/>'),
-        match=r"key 'link left_proximal': mass must be positive",
+        match=r"key 'link end_effector': mass must be non-negative",
     ),
     Case(
         "mass-text",
@@ -764,20 +759,12 @@ URDF_CASES = [
     Case(
         "inertia-negative",
         urdf_sub(r'ixx="0.000133333"', 'ixx="-0.1"'),
-        match=r"key 'link left_proximal': inertia must be positive definite",
-    ),
-    Case(
-        "inertia-zero",
-        urdf_sub(
-            r'ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"',
-            'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"',
-        ),
-        match=r"key 'link end_effector': inertia must be positive definite",
+        match=r"key 'link left_proximal': inertia must be positive semi-definite",
     ),
     Case(
         "inertia-indefinite",
         urdf_sub(r'ixx="1e-6" ixy="0"', 'ixx="1e-6" ixy="1"'),
-        match=r"inertia must be positive definite",
+        match=r"inertia must be positive semi-definite",
     ),
     Case(
         "inertia-triangle",

@@ -7,7 +7,7 @@ import pytest
 
 from parallel_lqr import load_robot
 
-from .conftest import FIVE_BAR
+from .conftest import FIVE_BAR, ROOT
 from .helpers import random_state
 
 
@@ -153,3 +153,40 @@ def test_the_robot_holds_no_dynamics_or_policy_of_its_own(five_bar):
     assert not hasattr(type(five_bar), "dynamics") and not hasattr(five_bar, "equilibrium")
     assert dynamics_of(five_bar) is dynamics_of(five_bar)  # one per robot
     assert dynamics_of(five_bar.scaled(2.0)) is not dynamics_of(five_bar)
+
+
+def test_a_point_mass_link_with_zero_inertia_loads(tmp_path):
+    """Zero rotational inertia with a mass is a point mass, a physical body (Gepetto's
+    models put them at their closure frames), so the URDF check accepts it."""
+    import shutil
+
+    from parallel_lqr.dynamics import dynamics_of
+
+    shutil.copytree(ROOT / "robots" / "five_bar", tmp_path / "five_bar")
+    urdf = tmp_path / "five_bar" / "five_bar.urdf"
+    text = urdf.read_text()
+    old = 'ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"'
+    assert old in text
+    urdf.write_text(text.replace(old, 'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"'))
+    robot = load_robot(tmp_path / "five_bar" / "five_bar.yaml")
+    x = robot.state(robot.pose("home"))
+    assert np.all(np.isfinite(dynamics_of(robot).g(x, np.zeros(2))))
+
+
+def test_a_link_with_zero_mass_written_out_loads_as_massless(tmp_path):
+    """CAD exporters write massless links as <mass value="0"/> (Gepetto's models do)."""
+    import shutil
+
+    shutil.copytree(ROOT / "robots" / "five_bar", tmp_path / "five_bar")
+    urdf = tmp_path / "five_bar" / "five_bar.urdf"
+    text = urdf.read_text()
+    zero = '<mass value="0"/>\n      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'
+    text = text.replace(
+        '<mass value="1.0"/>\n      <inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/>',
+        zero,
+    )
+    assert zero in text
+    urdf.write_text(text)
+    robot = load_robot(tmp_path / "five_bar" / "five_bar.yaml")
+    frame = robot.model.frames[robot.model.getFrameId("end_effector")]
+    assert robot.model.inertias[frame.parentJoint].mass == pytest.approx(0.5)  # the load is gone
