@@ -19,7 +19,7 @@ from lower layers and from its own layer; groups side by side on one line
 module's imports (function-local ones included) against this table, so it is
 the reference; modules named here that do not exist yet are placed already.
 
-1. base: errors, version, files
+1. base: errors, version, files, arguments
 2. numerics: linalg, integration, records, assembly
 3. description: description, urdf, joints, sdf, registry, trajectory
 4. robot: robot, tangent, singularities
@@ -27,7 +27,7 @@ the reference; modules named here that do not exist yet are placed already.
 6. controllers: lqr, ct, estimation | simulation: plant, simulation, mujoco
 7. policies: preload
 8. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export
-9. interface: cli, arguments, __main__
+9. interface: cli, __main__
 
 The package itself (this file) re-exports the main entry points and is not a
 layer: no module imports from ``parallel_lqr`` directly.

@@ -28,6 +28,7 @@ Sweeps (``Sweep.parse("mass-scale=0.8:1.2:5")``) are the options of
 
 from __future__ import annotations
 
+import argparse
 import concurrent.futures as cf
 import contextlib
 import csv
@@ -44,8 +45,10 @@ from typing import Any
 
 import numpy as np
 
+from parallel_lqr import arguments
 from parallel_lqr.cases import HoldOptions, TrackOptions, hold_run, track_run
 from parallel_lqr.errors import ParallelLQRError
+from parallel_lqr.files import short
 from parallel_lqr.robot import ParallelRobot, load_robot
 from parallel_lqr.trajectory import Trajectory
 
@@ -80,6 +83,21 @@ TRACK_SWEEPS: dict[str, str] = {"disturbance-max": "max_force"}  # |push| <= F [
 """Sweepable options of case B: command-line name -> :class:`TrackOptions` field."""
 
 _INTEGER = {"delay"}
+
+_RANGES = {
+    "disturbance-max": arguments.force,
+    "mass-scale": arguments.scale,
+    "length-scale": arguments.scale,
+    "noise": arguments.noise,
+    "delay": arguments.delay,
+}
+"""The command line's checks of each sweepable option, applied to LO and HI."""
+
+MAX_SWEEP_COUNT = 1000
+"""Most values of one swept option."""
+
+MAX_TRIALS = 10**6
+"""Most trials in one campaign, sweeps and controllers included."""
 
 
 class CampaignError(ParallelLQRError, ValueError):
@@ -147,8 +165,11 @@ class Sweep:
             ) from None
         if not (math.isfinite(low) and math.isfinite(high)):
             raise CampaignError(f"--sweep {text!r}: LO and HI must be finite")
-        if count_f != int(count_f) or count_f < 1:
-            raise CampaignError(f"--sweep {text!r}: N must be a whole number >= 1, got {parts[2]}")
+        if count_f != int(count_f) or not 1 <= count_f <= MAX_SWEEP_COUNT:
+            raise CampaignError(
+                f"--sweep {short(text)}: N must be a whole number from 1 to {MAX_SWEEP_COUNT}, "
+                f"got {short(parts[2])}"
+            )
         return cls(name.strip(), low, high, int(count_f))
 
     @property
@@ -162,6 +183,16 @@ class Sweep:
             raise CampaignError(
                 f"--sweep {self.name}: not an option of {case}; sweepable: {', '.join(allowed)}"
             )
+        check = _RANGES.get(self.name)
+        for value in (self.low, self.high) if check is not None else ():
+            try:
+                check(
+                    str(int(value))
+                    if self.name in _INTEGER and value == round(value)
+                    else repr(value)
+                )
+            except argparse.ArgumentTypeError as exc:
+                raise CampaignError(f"--sweep {self.name}: {exc}") from None
         if self.name in _INTEGER and any(v != round(v) for v in self.values):
             raise CampaignError(
                 f"--sweep {self.name}={self.low:g}:{self.high:g}:{self.count}: {self.name} takes "
@@ -234,6 +265,12 @@ def campaign_trials(
     if case == "track" and reference is None:
         raise CampaignError("a tracking campaign needs its reference trajectory file")
     out = []
+    total = trials * len(controllers) * math.prod(s.count for s in sweeps)
+    if total > MAX_TRIALS:
+        raise CampaignError(
+            f"the campaign would run {total} trials (--trials x controllers x sweep values), "
+            f"more than {MAX_TRIALS}"
+        )
     grid = itertools.product(*(s.values for s in sweeps)) if sweeps else [()]
     for point in grid:
         params = tuple(zip(names, point, strict=True))

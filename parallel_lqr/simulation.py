@@ -31,6 +31,11 @@ if TYPE_CHECKING:
 Controller = Callable[[np.ndarray, float], np.ndarray]
 
 
+MAX_STEPS = 10**7
+"""Most control steps of one run: the record is held in memory (for the five-bar, 16
+doubles a step, 1.3 GB at the cap)."""
+
+
 @dataclass(frozen=True)
 class Disturbance:
     """A constant world-axis force (or wrench) at a frame over a time window.
@@ -306,8 +311,15 @@ def simulate(
     rate, noise, delay = options.rate, options.noise, options.delay
     if rate <= 0:
         raise DynamicsError(f"rate must be positive, got {rate}")
+    if not (math.isfinite(duration) and duration >= 0 and math.isfinite(rate)):
+        raise DynamicsError(f"duration and rate must be finite, got {duration} s at {rate} Hz")
     dt = 1.0 / rate
     n_steps = int(round(duration * rate))
+    if n_steps > MAX_STEPS:
+        raise DynamicsError(
+            f"{duration:g} s at {rate:g} Hz is {n_steps} control steps, more than {MAX_STEPS}; "
+            "shorten the run or lower the rate"
+        )
     rng = np.random.default_rng(options.seed)
     ee = model.end_effector
     nq, nv, nu = model.nq, model.nv, model.nu

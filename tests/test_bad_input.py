@@ -1389,6 +1389,13 @@ NUMBERS = (
         option("plan", "--seed", "-1"),
         option("view", "--exit-after", "nan"),
         option("view", "--exit-after", "-1"),
+        Case(
+            "steps-beyond-the-cap",
+            cli(
+                "stabilize", "ROBOT", "--duration", "10000", "--rate", "100000", "--out", "TMP/out"
+            ),
+            match=r"10000 s at 100000 Hz is 1000000000 control steps, more than 10000000",
+        ),
         option("singularities", "--samples", "0"),
         option("singularities", "--max-poses", "-1"),
         option("singularities", "--seed", "nan"),
@@ -1545,6 +1552,32 @@ OUTPUTS = [
         ),
         match=r"ref\.csv: --out names an existing file",
         after=unchanged("ref.csv"),
+    ),
+    Case(
+        "sweep-out-of-range",
+        cli("stabilize", "ROBOT", "--trials", "2", "--sweep", "noise=-1:1:3", "--out", "TMP/out"),
+        match=r"--sweep noise: expected a number in \[0, 1\] rad, got '-1.0'",
+    ),
+    Case(
+        "sweep-too-many-values",
+        cli("stabilize", "ROBOT", "--trials", "2", "--sweep", "mass-scale=1:2:100000000"),
+        match=r"N must be a whole number from 1 to 1000",
+    ),
+    Case(
+        "campaign-too-large",
+        cli(
+            "stabilize",
+            "ROBOT",
+            "--trials",
+            "1000",
+            "--sweep",
+            "mass-scale=1:2:1000",
+            "--sweep",
+            "noise=0:0.1:1000",
+            "--out",
+            "TMP/out",
+        ),
+        match=r"the campaign would run 1000000000 trials",
     ),
     Case(
         "plan-out-nonexistent-folder",
