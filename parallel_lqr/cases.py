@@ -497,7 +497,12 @@ def track_run(
         progress=progress,
         raise_on_divergence=False,
     )
-    res = simulate(robot, ctrl, reference.states[0], reference.duration, sim)
+    try:
+        res = simulate(robot, ctrl, reference.states[0], reference.duration, sim)
+    except BaseException as exc:  # Ctrl-C, SIGTERM: keep the run so far next to the others
+        if out is not None:
+            keep_partial(exc, Path(out) / (stem or f"track_{options.controller}"))
+        raise
     between = robot.state_interpolate if robot.nq != robot.nv else None
     refs = np.array([_reference_state(reference, t, between) for t in res.times])
     err = joint_errors(robot, res.states, refs)
