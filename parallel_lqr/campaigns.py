@@ -167,7 +167,7 @@ class Sweep:
             raise CampaignError(f"--sweep {text!r}: LO and HI must be finite")
         if count_f != int(count_f) or not 1 <= count_f <= MAX_SWEEP_COUNT:
             raise CampaignError(
-                f"--sweep {short(text)}: N must be a whole number from 1 to {MAX_SWEEP_COUNT}, "
+                f"--sweep {short(text)}: N must be a whole number >= 1 and <= {MAX_SWEEP_COUNT}, "
                 f"got {short(parts[2])}"
             )
         return cls(name.strip(), low, high, int(count_f))

@@ -1561,7 +1561,7 @@ OUTPUTS = [
     Case(
         "sweep-too-many-values",
         cli("stabilize", "ROBOT", "--trials", "2", "--sweep", "mass-scale=1:2:100000000"),
-        match=r"N must be a whole number from 1 to 1000",
+        match=r"N must be a whole number >= 1 and <= 1000, got '100000000'",
     ),
     Case(
         "campaign-too-large",
