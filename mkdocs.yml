@@ -76,6 +76,7 @@ nav:
   - The law in C: export.md
   - Campaigns: campaigns.md
   - Theory: theory.md
+  - MuJoCo: mujoco.md
   - Architecture: architecture.md
   - Benchmarks: benchmarks.md
   - Results: results.md
@@ -99,6 +100,7 @@ nav:
       - parallel_lqr.ct: api/ct.md
       - parallel_lqr.plant: api/plant.md
       - parallel_lqr.simulation: api/simulation.md
+      - parallel_lqr.mujoco: api/mujoco.md
       - parallel_lqr.preload: api/preload.md
       - parallel_lqr.planning: api/planning.md
       - parallel_lqr.cases: api/cases.md

@@ -76,8 +76,14 @@ HOLD_SWEEPS: dict[str, str] = {
     "length-scale": "length_scale",  # plant length error factor
     "noise": "noise",  # measurement noise on q [rad]
     "delay": "delay",  # control delay [periods]
+    # the MuJoCo plant's realism terms (with --plant mujoco), on every joint
+    "joint-friction": "mujoco.frictionloss",  # dry friction [N m]
+    "armature": "mujoco.armature",  # rotor inertia [kg m^2]
+    "joint-damping": "mujoco.damping",  # viscous damping [N m s/rad]
+    "actuator-delay": "mujoco.actuator_delay",  # actuator transport delay [s]
 }
-"""Sweepable options of case A: command-line name -> :class:`HoldOptions` field."""
+"""Sweepable options of case A: command-line name -> :class:`HoldOptions` field
+(``mujoco.X``: field X of its :class:`~parallel_lqr.mujoco.MujocoOptions`)."""
 
 TRACK_SWEEPS: dict[str, str] = {"disturbance-max": "max_force"}  # |push| <= F [N]
 """Sweepable options of case B: command-line name -> :class:`TrackOptions` field."""
@@ -262,6 +268,10 @@ def campaign_trials(
         raise CampaignError(f"a sweep is given twice: {', '.join(names)}")
     for s in sweeps:
         s.check(allowed, "test case A (stabilize)" if case == "hold" else "test case B (track)")
+        if allowed[s.name].startswith("mujoco.") and getattr(options, "plant", "") != "mujoco":
+            raise CampaignError(
+                f"--sweep {s.name}: a setting of the MuJoCo plant; add --plant mujoco"
+            )
     if case == "track" and reference is None:
         raise CampaignError("a tracking campaign needs its reference trajectory file")
     out = []
@@ -319,6 +329,9 @@ def run_trial(trial: Trial) -> dict[str, Any]:
             changes = {HOLD_SWEEPS[name]: value for name, value in values.items()}
             if "delay" in changes:
                 changes["delay"] = int(round(changes["delay"]))
+            nested = {k.split(".", 1)[1]: changes.pop(k) for k in list(changes) if "." in k}
+            if nested:
+                changes["mujoco"] = replace(trial.options.mujoco, **nested)
             options = replace(
                 trial.options, controller=trial.controller, seed=trial.seed, **changes
             )

@@ -20,10 +20,11 @@ import numpy as np
 
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import Equilibrium
-from parallel_lqr.errors import ControllerError, ParallelLQRError
+from parallel_lqr.errors import ControllerError, DynamicsError, ParallelLQRError
 from parallel_lqr.files import check_out_dir, check_output, json_text, write_file
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
-from parallel_lqr.plant import PinocchioPlant
+from parallel_lqr.mujoco import MujocoOptions, MujocoPlant
+from parallel_lqr.plant import PinocchioPlant, Plant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import ParallelRobot
 from parallel_lqr.simulation import (
@@ -46,6 +47,29 @@ FINAL_TOL = 1e-3
 
 TRACK_TOL = 1e-2
 """Final joint error [rad] below which a tracking run counts as tracked."""
+
+PLANTS = ("pinocchio", "mujoco")
+"""Plants a case can run on: the package's own, or MuJoCo (:mod:`parallel_lqr.mujoco`)."""
+
+
+def make_plant(
+    robot: ParallelRobot,
+    plant: str,
+    options: MujocoOptions,
+    *,
+    rate: float,
+    limited: bool,
+) -> Plant:
+    """The plant a case asks for, built on ``robot`` (which may carry a model error).
+
+    ``limited`` says whether the simulator saturates at the URDF effort
+    limits; MuJoCo's ``ctrlrange`` follows it, so both plants get the same torques.
+    """
+    if plant == "pinocchio":
+        return PinocchioPlant(robot)
+    if plant == "mujoco":
+        return MujocoPlant(robot, replace(options, ctrl_limited=limited), rate=rate)
+    raise DynamicsError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
 
 
 # ------------------------------------------------------------------ case A
@@ -81,6 +105,11 @@ class HoldOptions:
         Measurement noise on q [rad].
     delay:
         Control delay [periods].
+    plant:
+        ``"pinocchio"`` (the package's plant) or ``"mujoco"``.
+    mujoco:
+        MuJoCo settings (joint friction, armature, actuator delay, softness)
+        when ``plant`` is ``"mujoco"``; they travel with campaign trials.
     """
 
     pose: str | None = None
@@ -97,6 +126,8 @@ class HoldOptions:
     length_scale: float = 1.0
     noise: float = 0.0
     delay: int = 0
+    plant: str = "pinocchio"
+    mujoco: MujocoOptions = MujocoOptions()
 
 
 @dataclass(frozen=True)
@@ -176,6 +207,8 @@ class HoldReport:
             "seed": self.options.seed,
             "u0": self.equilibrium.u.tolist(),
             "preload": self.equilibrium.preload.tolist(),
+            "plant": self.result.plant,
+            "plant_settings": self.result.plant_settings,
         }
         if self.files:
             out["files"] = [str(f) for f in self.files]
@@ -225,9 +258,13 @@ def hold_run(
         max_force=options.max_force,
     )
     scaled = options.mass_scale != 1.0 or options.length_scale != 1.0
-    plant = (
-        PinocchioPlant(robot.scaled(options.mass_scale, options.length_scale)) if scaled else None
-    )
+    limited = bool(options.effort_limit or options.limit_factor is not None)
+
+    def plant_of() -> Plant:  # a fresh plant (a MuJoCo one keeps its state) per run
+        model = robot.scaled(options.mass_scale, options.length_scale) if scaled else robot
+        return make_plant(model, options.plant, options.mujoco, rate=options.rate, limited=limited)
+
+    plant = plant_of()
     sim = SimulationOptions(
         rate=options.rate,
         disturbances=pushes,
@@ -249,10 +286,12 @@ def hold_run(
             keep_partial(exc, Path(out) / (stem or f"hold_{options.controller}"))
         raise
     rest = eq.x
-    if plant is not None:
+    if scaled:
         # with a model error the robot settles at an offset: recovery is judged
         # against that rest state, found by the same closed loop without pushes
-        settle = simulate(robot, ctrl, eq.x, 5.0, SimulationOptions(rate=options.rate), plant=plant)
+        settle = simulate(
+            robot, ctrl, eq.x, 5.0, SimulationOptions(rate=options.rate), plant=plant_of()
+        )
         rest = settle.states[-1]
     score = score_hold(robot, res, rest, pushes)
     report = HoldReport(
@@ -278,6 +317,8 @@ def hold_run(
         folder.mkdir(parents=True, exist_ok=True)
         name = stem or f"hold_{options.controller}"
         title = f"{robot.name}: {options.controller.upper()} holding '{pose}' (grey: pushes)"
+        if options.plant != "pinocchio":
+            title += f", on {options.plant}"
         files += save_figure(plot_errors(res, eq.x, title=title), folder / name)
         files += _save_run(res, folder / name)
     if html is not None:
@@ -354,6 +395,11 @@ class TrackOptions:
         singularity; the LQR never comes near the limits on this task.
     controller:
         ``"lqr"`` (tangent-space trajectory LQR) or ``"ct"`` (computed torque).
+    plant:
+        ``"pinocchio"`` (the package's plant) or ``"mujoco"``.
+    mujoco:
+        MuJoCo settings when ``plant`` is ``"mujoco"``; MuJoCo clamps at the
+        effort limits only with ``effort_limit``.
     """
 
     seed: int = 0
@@ -362,6 +408,8 @@ class TrackOptions:
     rate: float = 1000.0
     effort_limit: bool = False
     controller: str = "lqr"
+    plant: str = "pinocchio"
+    mujoco: MujocoOptions = MujocoOptions()
 
 
 @dataclass(frozen=True)
@@ -426,6 +474,8 @@ class TrackReport:
             "disturbances": _pushes(self.result.disturbances),
             "controller": self.controller,
             "rate": self.options.rate,
+            "plant": self.result.plant,
+            "plant_settings": self.result.plant_settings,
         }
         if self.files:
             out["files"] = [str(f) for f in self.files]
@@ -497,8 +547,11 @@ def track_run(
         progress=progress,
         raise_on_divergence=False,
     )
+    plant = make_plant(
+        robot, options.plant, options.mujoco, rate=options.rate, limited=options.effort_limit
+    )
     try:
-        res = simulate(robot, ctrl, reference.states[0], reference.duration, sim)
+        res = simulate(robot, ctrl, reference.states[0], reference.duration, sim, plant=plant)
     except BaseException as exc:  # Ctrl-C, SIGTERM: keep the run so far next to the others
         if out is not None:
             keep_partial(exc, Path(out) / (stem or f"track_{options.controller}"))

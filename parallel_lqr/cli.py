@@ -175,6 +175,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--noise", type=types.noise, default=0.0, help="measurement noise on q [rad]")
     p.add_argument("--delay", type=types.delay, default=0, help="control delay [periods]")
     p.add_argument("--no-effort-limit", action="store_true", help="do not saturate")
+    _plant_arguments(p)
     p.add_argument("--out", default="parallel-lqr-stabilize", help="output folder")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--html", help="also write a standalone HTML animation of the run")
@@ -195,6 +196,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--trials", type=types.trials, help="campaign over N >= 1 seeds")
     _campaign_arguments(p)
     p.add_argument("--effort-limit", action="store_true", help="saturate at the URDF effort limits")
+    _plant_arguments(p)
     p.add_argument("--out", default="parallel-lqr-track", help="output folder")
     p.add_argument(
         "--html",
@@ -241,12 +243,18 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "export",
-        help="export a control law to dependency-free C99 (--c DIR)",
+        help="export a control law to dependency-free C99 (--c DIR), the robot to MuJoCo "
+        "(--mjcf FILE)",
         description="Write the fixed-point law at a pose (--pose) or the trajectory law along "
-        "a reference (--trajectory) as a C99 header and source needing only <math.h>.",
+        "a reference (--trajectory) as a C99 header and source needing only <math.h>; and/or "
+        "the robot as an MJCF file that MuJoCo loads and simulates, at full precision, with "
+        "the shapes and meshes the viewer draws, the closures as equality constraints and "
+        "motors on the actuated joints.",
     )
     p.add_argument("robot", help="robot description YAML file")
     p.add_argument("--c", metavar="DIR", help="folder for plqr_law.h and plqr_law.c")
+    p.add_argument("--mjcf", metavar="FILE", help="MJCF file to write for MuJoCo (.xml)")
+    _mujoco_arguments(p)
     law = p.add_mutually_exclusive_group()
     law.add_argument("--pose", help="fixed-point law at this pose (default: upright, else first)")
     law.add_argument("--trajectory", metavar="FILE", help="trajectory law along this reference")
@@ -326,6 +334,44 @@ def _campaign_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _plant_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--plant",
+        choices=["pinocchio", "mujoco"],
+        default="pinocchio",
+        help="simulate with the package's plant (pinocchio) or with MuJoCo",
+    )
+    _mujoco_arguments(p)
+
+
+def _mujoco_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("MuJoCo model (with --plant mujoco or --mjcf)")
+    g.add_argument("--joint-friction", type=float, default=0.0, help="dry friction [N m] (0)")
+    g.add_argument("--joint-damping", type=float, default=0.0, help="damping [N m s/rad] (0)")
+    g.add_argument("--armature", type=float, default=0.0, help="rotor inertia [kg m^2] (0)")
+    g.add_argument("--actuator-delay", type=float, default=0.0, help="actuator delay [s] (0)")
+    g.add_argument(
+        "--solimp-d", type=float, default=0.9999, help="closure impedance d, < 1 (0.9999)"
+    )
+    g.add_argument(
+        "--integrator", choices=["RK4", "Euler", "implicit", "implicitfast"], default="RK4"
+    )
+
+
+def _mujoco_options(args: argparse.Namespace) -> Any:
+    from parallel_lqr.mujoco import MujocoOptions
+
+    d = args.solimp_d
+    return MujocoOptions(
+        frictionloss=args.joint_friction,
+        damping=args.joint_damping,
+        armature=args.armature,
+        actuator_delay=args.actuator_delay,
+        solimp=(d, d, 0.001, 0.5, 2.0),
+        integrator=args.integrator,
+    )
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from parallel_lqr.report import check_report
 
@@ -402,6 +448,8 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             length_scale=args.length_scale,
             noise=args.noise,
             delay=args.delay,
+            plant=args.plant,
+            mujoco=_mujoco_options(args),
         )
         return _campaign(args, "hold", options, controllers, out, None, "stabilize.json")
     for name in controllers:
@@ -417,6 +465,8 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             length_scale=args.length_scale,
             noise=args.noise,
             delay=args.delay,
+            plant=args.plant,
+            mujoco=_mujoco_options(args),
         )
         html = args.html if name == controllers[0] else None
         report = hold_run(robot, options, out, html=html, progress=not args.json)
@@ -454,6 +504,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
         max_force=args.disturbance_max,
         rate=args.rate,
         effort_limit=args.effort_limit,
+        plant=args.plant,
+        mujoco=_mujoco_options(args),
     )
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     if args.trials:
@@ -678,9 +730,19 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from parallel_lqr.export.design import export_robot
     from parallel_lqr.robot import load_robot
 
-    if not args.c:
-        raise ExportError("export: nothing to write; give --c DIR for the C law")
+    if not args.c and not args.mjcf:
+        raise ExportError(
+            "export: nothing to write; give --c DIR for the C law or --mjcf FILE for MuJoCo"
+        )
     robot = load_robot(args.robot)
+    if not args.c:
+        summary = {"mjcf": _export_mjcf(robot, args)}
+        if args.json:
+            print(json.dumps(summary))
+        else:
+            path = summary["mjcf"]["file"]
+            print(f"wrote {path} (MuJoCo loads it: python -m mujoco.viewer --mjcf {path})")
+        return 0
     reference = _reference(robot, args.trajectory) if args.trajectory else None
     _, summary = export_robot(
         robot,
@@ -694,13 +756,36 @@ def _cmd_export(args: argparse.Namespace) -> int:
         prefix=args.prefix,
         reference_name=args.trajectory,
     )
+    if args.mjcf:
+        summary["mjcf"] = _export_mjcf(robot, args)
     if args.json:
         print(json_text(summary))
     else:
         print(
             f"{summary['law']} law of {robot.name}: wrote {summary['header']}, {summary['source']}"
         )
+        if args.mjcf:
+            print(f"wrote {summary['mjcf']['file']}")
     return 0
+
+
+def _export_mjcf(robot: Any, args: argparse.Namespace) -> dict[str, Any]:
+    from parallel_lqr.mujoco import robot_mjcf
+    from parallel_lqr.viewer import load_visual_model
+
+    mjcf = robot_mjcf(
+        robot,
+        _mujoco_options(args),
+        visual_model=load_visual_model(robot.description.urdf, robot.model),
+    )
+    path = mjcf.save(args.mjcf)
+    return {
+        "file": str(path),
+        "joints": [j.name for j in mjcf.joints],
+        "actuators": list(mjcf.actuators),
+        "absorbed_massless_joints": list(mjcf.absorbed),
+        "equalities": [c.spec.name for c in robot.closures],
+    }
 
 
 def _cmd_view(args: argparse.Namespace) -> int:

@@ -128,3 +128,7 @@ class ViewerError(ParallelLQRError, RuntimeError):
 class ExportError(ParallelLQRError, RuntimeError):
     """A control law cannot be exported to C, compiled or loaded (unsupported joint,
     missing or failing C compiler, a directory that is not an export)."""
+
+
+class MujocoError(ParallelLQRError, ValueError):
+    """A robot cannot be taken into MuJoCo as asked (missing extra, unsupported feature)."""

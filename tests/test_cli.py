@@ -201,7 +201,8 @@ def test_a_bad_sweep_ends_with_one_line_and_status_2(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
         "parallel-lqr: error: --sweep mass: not an option of test case A (stabilize); "
-        "sweepable: disturbance-max, mass-scale, length-scale, noise, delay"
+        "sweepable: disturbance-max, mass-scale, length-scale, noise, delay, "
+        "joint-friction, armature, joint-damping, actuator-delay"
     ]
 
 

@@ -26,6 +26,8 @@ JSON-ready dictionary; :func:`format_report` turns it into text and
 7. **C export**: the fixed-point and trajectory laws exported to C99, timed by a
    compiled C loop, and the cost of calling them from Python through cffi
    (:mod:`~parallel_lqr.bench.c_export`).
+8. **MuJoCo**: one 1 ms step of the MuJoCo plant against one of the package's
+   plant, as a ratio (:mod:`~parallel_lqr.bench.engines`).
 
 Modules: :mod:`~parallel_lqr.bench.harness` (timing rounds, statistics,
 targets), :mod:`~parallel_lqr.bench.machine`, :mod:`~parallel_lqr.bench.references`

@@ -90,6 +90,7 @@ def format_report(results: Mapping[str, Any]) -> str:
             ("simulation", "4. Closed-loop simulation"),
             ("kinematics", "5. Kinematics, per call"),
             ("c_export", "7. Control law exported to C, per call"),
+            ("mujoco", "8. MuJoCo plant against the package's, one 1 ms step"),
         ):
             if section not in r:
                 continue
@@ -227,6 +228,20 @@ def _format_c_export(sec: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _format_mujoco(sec: Mapping[str, Any]) -> list[str]:
+    m = sec["mujoco"]
+    return [
+        f"  at {sec['pose']}; MuJoCo {m['mujoco_version']}, {m['integrator']}, "
+        f"timestep {m['timestep']:g} s, solimp d {m['solimp'][0]:g}",
+        f"  package's plant (RK4 + drift check + projection) {_fmt_t(sec['package_step'])}; "
+        f"MuJoCo plant {_fmt_t(sec['mujoco_step'])} "
+        f"(with a push {_fmt_t(sec['mujoco_step_with_push'])})",
+        f"  package / MuJoCo per step {_fmt_x(sec['package_step/mujoco_step'])}; "
+        f"g {_fmt_t(sec['g'])} vs mj_forward {_fmt_t(sec['mj_forward'])} "
+        f"({_fmt_x(sec['g/mj_forward'])}); one-step |dq| {sec['one_step_max_q_difference']:.2g}",
+    ]
+
+
 _SECTION_FORMATTERS: dict[str, Callable[[Mapping[str, Any]], list[str]]] = {
     "control_law": _format_law,
     "linearisation": _format_lin,
@@ -234,6 +249,7 @@ _SECTION_FORMATTERS: dict[str, Callable[[Mapping[str, Any]], list[str]]] = {
     "simulation": _format_simulation,
     "kinematics": _format_kinematics,
     "c_export": _format_c_export,
+    "mujoco": _format_mujoco,
 }
 
 

@@ -7,6 +7,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from parallel_lqr.bench.c_export import bench_c_export
+from parallel_lqr.bench.engines import bench_mujoco
 from parallel_lqr.bench.harness import RATE, TARGETS, BenchmarkError, Settings, blas_threads_limited
 from parallel_lqr.bench.machine import machine_info
 from parallel_lqr.bench.scaling import bench_scaling
@@ -34,6 +35,7 @@ SECTIONS = (
     "simulation",
     "kinematics",
     "c_export",
+    "mujoco",
     "scaling",
 )
 """The sections, in the order they run."""
@@ -63,7 +65,7 @@ def run_benchmarks(
         the scaling family up to k = 3: well under a minute, for CI.
     sections:
         Subset of ``("control_law", "linearisation", "synthesis",
-        "simulation", "kinematics", "c_export", "scaling")``; default all.
+        "simulation", "kinematics", "c_export", "mujoco", "scaling")``; default all.
     blas_threads:
         Threads of the BLAS libraries during the run (with ``threadpoolctl``):
         1 by default, since every matrix here is small and a multi-threaded
@@ -146,6 +148,7 @@ def _run_all(
             "simulation": lambda: bench_simulation(robot, settings),
             "kinematics": lambda: bench_kinematics(robot, settings),
             "c_export": lambda: bench_c_export(shared, settings),
+            "mujoco": lambda: bench_mujoco(robot, settings),
         }
         for name in per_robot:
             say(f"{robot.name}: {name}")
