@@ -735,10 +735,12 @@ def _cmd_export(args: argparse.Namespace) -> int:
             "export: nothing to write; give --c DIR for the C law or --mjcf FILE for MuJoCo"
         )
     robot = load_robot(args.robot)
+    if args.mjcf:
+        check_output(args.mjcf, "MJCF file")  # never over an input of this command
     if not args.c:
         summary = {"mjcf": _export_mjcf(robot, args)}
         if args.json:
-            print(json.dumps(summary))
+            print(json_text(summary))
         else:
             path = summary["mjcf"]["file"]
             print(f"wrote {path} (MuJoCo loads it: python -m mujoco.viewer --mjcf {path})")

@@ -544,3 +544,28 @@ def test_model_error_composes_with_mujoco_the_plant_being_built_from_the_scaled_
     res, report = run.result, run.to_dict()
     assert report["recovered"] and report["offset"] > 1e-4
     assert res.residuals.max() < 1e-4  # the drift of the scaled loop, measured on it
+
+
+def test_export_never_writes_the_mjcf_over_an_input_of_the_command(tmp_path):
+    import shutil
+
+    folder = tmp_path / "five_bar"
+    shutil.copytree(ROOT / "robots" / "five_bar", folder)
+    description = folder / "five_bar.yaml"
+    before = description.read_bytes()
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "parallel_lqr",
+            "export",
+            str(description),
+            "--mjcf",
+            str(description),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert description.read_bytes() == before

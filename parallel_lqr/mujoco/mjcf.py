@@ -36,6 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from parallel_lqr.errors import MujocoError
+from parallel_lqr.files import check_output, write_file
 from parallel_lqr.mujoco.options import MujocoOptions
 
 if TYPE_CHECKING:
@@ -110,10 +111,8 @@ class Mjcf:
     absorbed: tuple[str, ...] = ()
 
     def save(self, path: str | Path) -> Path:
-        """Write the MJCF text to ``path`` (an ``.xml`` file)."""
-        path = Path(path)
-        path.write_text(self.xml, encoding="utf-8")
-        return path
+        """Write the MJCF text to ``path`` (an ``.xml`` file), atomically."""
+        return write_file(check_output(path, "MJCF file"), self.xml, "MJCF file")
 
 
 def robot_mjcf(
