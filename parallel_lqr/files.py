@@ -83,6 +83,11 @@ def protect(path: str | Path) -> None:
         seen[(st.st_dev, st.st_ino)] = Path(path)
 
 
+def _special(what: str) -> str:
+    kind = "" if what == "file" else f" as {what}"
+    return f"expected a regular file{kind}, got a special file (a device, FIFO or socket)"
+
+
 def _regular_stat(path: Path, what: str, limit: int) -> os.stat_result:
     try:
         st = os.stat(path)
@@ -93,7 +98,7 @@ def _regular_stat(path: Path, what: str, limit: int) -> os.stat_result:
     if stat.S_ISDIR(st.st_mode):
         raise FileError(path, f"expected a {what}, got a folder")
     if not stat.S_ISREG(st.st_mode):
-        raise FileError(path, f"expected a regular file as {what}, got a special file")
+        raise FileError(path, _special(what))
     if st.st_size > limit:
         raise FileError(path, f"{what} is {st.st_size} bytes, more than the limit of {limit} bytes")
     return st
@@ -135,7 +140,7 @@ def read_bytes(path: str | Path, what: str = "file", limit: int = MAX_TEXT_BYTES
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
-            raise FileError(path, f"expected a regular file as {what}, got a special file")
+            raise FileError(path, _special(what))
         with os.fdopen(fd, "rb", closefd=False) as f:
             data = f.read(limit + 1)
     except OSError as exc:

@@ -601,7 +601,7 @@ DESCRIPTION = [
     Case(
         "fifo-as-robot",
         special("fifo", "robot"),
-        match=r"special\.yaml: expected a regular file as file, got a special file",
+        match=r"special\.yaml: expected a regular file, got a special file \(a device, FIFO or socket\)",
     ),
     Case(
         "dev-zero-as-robot",
