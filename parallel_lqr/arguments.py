@@ -53,17 +53,27 @@ def _integer(text: str) -> int:
 
 
 def bounded(
-    low: float, high: float, *, open_low: bool = False, unit: str = ""
+    low: float,
+    high: float,
+    *,
+    open_low: bool = False,
+    open_high: bool = False,
+    unit: str = "",
 ) -> Callable[[str], float]:
-    """A finite number in [low, high] (or (low, high] with ``open_low``)."""
+    """A finite number in [low, high] (ends left out with ``open_low``, ``open_high``)."""
     unit_text = f" {unit}" if unit else ""
-    lo = "(" if open_low else "["
+    lo, hi = "(" if open_low else "[", ")" if open_high else "]"
 
     def parse(text: str) -> float:
         value = _number(text)
-        if value < low or (open_low and value == low) or value > high:
+        if (
+            value < low
+            or (open_low and value == low)
+            or value > high
+            or (open_high and value == high)
+        ):
             raise argparse.ArgumentTypeError(
-                f"expected a number in {lo}{low:g}, {high:g}]{unit_text}, got {short(text)}"
+                f"expected a number in {lo}{low:g}, {high:g}{hi}{unit_text}, got {short(text)}"
             )
         return value
 
@@ -92,6 +102,8 @@ force = bounded(0.0, MAX_FORCE, unit="N")
 scale = bounded(1.0 / MAX_SCALE, MAX_SCALE)
 noise = bounded(0.0, 1.0, unit="rad")
 seconds = bounded(0.0, 1e6, unit="s")
+physical = bounded(0.0, 1e6)
+impedance = bounded(0.0, 1.0, open_low=True, open_high=True)
 seed = count(0, MAX_SEED)
 trials = count(1)
 delay = count(0)

@@ -346,12 +346,20 @@ def _plant_arguments(p: argparse.ArgumentParser) -> None:
 
 def _mujoco_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("MuJoCo model (with --plant mujoco or --mjcf)")
-    g.add_argument("--joint-friction", type=float, default=0.0, help="dry friction [N m] (0)")
-    g.add_argument("--joint-damping", type=float, default=0.0, help="damping [N m s/rad] (0)")
-    g.add_argument("--armature", type=float, default=0.0, help="rotor inertia [kg m^2] (0)")
-    g.add_argument("--actuator-delay", type=float, default=0.0, help="actuator delay [s] (0)")
     g.add_argument(
-        "--solimp-d", type=float, default=0.9999, help="closure impedance d, < 1 (0.9999)"
+        "--joint-friction", type=types.physical, default=0.0, help="dry friction [N m] (0)"
+    )
+    g.add_argument(
+        "--joint-damping", type=types.physical, default=0.0, help="damping [N m s/rad] (0)"
+    )
+    g.add_argument(
+        "--armature", type=types.physical, default=0.0, help="rotor inertia [kg m^2] (0)"
+    )
+    g.add_argument(
+        "--actuator-delay", type=types.seconds, default=0.0, help="actuator delay [s] (0)"
+    )
+    g.add_argument(
+        "--solimp-d", type=types.impedance, default=0.9999, help="closure impedance d, < 1 (0.9999)"
     )
     g.add_argument(
         "--integrator", choices=["RK4", "Euler", "implicit", "implicitfast"], default="RK4"
