@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -20,8 +20,15 @@ import numpy as np
 
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import Equilibrium
-from parallel_lqr.errors import ControllerError, DynamicsError, ParallelLQRError
+from parallel_lqr.errors import (
+    ControllerError,
+    DynamicsError,
+    EffortLimitError,
+    ParallelLQRError,
+    RobotDescriptionError,
+)
 from parallel_lqr.files import check_out_dir, check_output, json_text, write_file
+from parallel_lqr.joints import format_quantity, unit_label
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
 from parallel_lqr.mujoco import MujocoOptions, MujocoPlant
 from parallel_lqr.plant import PinocchioPlant, Plant
@@ -110,6 +117,9 @@ class HoldOptions:
     mujoco:
         MuJoCo settings (joint friction, armature, actuator delay, softness)
         when ``plant`` is ``"mujoco"``; they travel with campaign trials.
+    joint_limits:
+        URDF position limits in the run: ``"report"``, ``"stop"`` or
+        ``"ignore"`` (:class:`~parallel_lqr.simulation.SimulationOptions`).
     """
 
     pose: str | None = None
@@ -128,6 +138,7 @@ class HoldOptions:
     delay: int = 0
     plant: str = "pinocchio"
     mujoco: MujocoOptions = MujocoOptions()
+    joint_limits: str = "report"
 
 
 @dataclass(frozen=True)
@@ -162,6 +173,10 @@ class HoldReport:
         Largest joint offset of ``rest`` from the equilibrium [rad].
     files:
         The files written, if any.
+    max_error_by_unit, final_error_by_unit, max_action_by_unit:
+        The same figures per unit ({"rad": ..., "m": ...}, {"N m": ..., "N": ...}).
+    units:
+        Units of each joint and actuator (:func:`units_of`).
     """
 
     result: SimulationResult
@@ -178,6 +193,10 @@ class HoldReport:
     max_residual: float
     offset: float
     files: tuple[Path, ...] = ()
+    max_error_by_unit: dict[str, float] = field(default_factory=dict)
+    final_error_by_unit: dict[str, float] = field(default_factory=dict)
+    max_action_by_unit: dict[str, float] = field(default_factory=dict)
+    units: dict[str, Any] = field(default_factory=dict)
 
     @property
     def controller(self) -> str:
@@ -209,6 +228,11 @@ class HoldReport:
             "preload": self.equilibrium.preload.tolist(),
             "plant": self.result.plant,
             "plant_settings": self.result.plant_settings,
+            "max_error_by_unit": self.max_error_by_unit,
+            "final_error_by_unit": self.final_error_by_unit,
+            "max_action_by_unit": self.max_action_by_unit,
+            "joint_limits": self.result.limit_events,
+            "units": self.units,
         }
         if self.files:
             out["files"] = [str(f) for f in self.files]
@@ -246,6 +270,18 @@ def hold_run(
         "upright" if "upright" in robot.pose_names else robot.default_pose_name()
     )
     eq = holding_equilibrium(robot, pose)
+    if options.effort_limit and options.limit_factor is None:
+        preload = (
+            f" with preload {eq.preload.tolist()} {unit_label(robot.actuator_units)}"
+            if eq.family_dim
+            else ""
+        )
+        check_effort(
+            robot,
+            eq.u,
+            f"holding {pose!r}{preload}",
+            "run without saturation: --no-effort-limit (HoldOptions(effort_limit=False))",
+        )
     if options.controller == "lqr":
         ctrl: Any = FixedPointLQR(robot, eq)
     else:
@@ -278,6 +314,7 @@ def hold_run(
         seed=options.seed,
         progress=progress,
         raise_on_divergence=False,
+        joint_limits=options.joint_limits,
     )
     try:
         res = simulate(robot, ctrl, eq.x, options.duration, sim, plant=plant)
@@ -308,6 +345,7 @@ def hold_run(
         saturated=score["saturated"],
         max_residual=score["max_residual"],
         offset=float(joint_errors(robot, rest[None, :], eq.x).max()),
+        **_by_unit_fields(robot, res, rest),
     )
     files: list[Path] = []
     if out is not None:
@@ -332,6 +370,91 @@ def _reference_state(reference: Trajectory, t: float, between: Any) -> np.ndarra
         return reference.at(t)[0]
     k, w = reference.locate(t)
     return between(reference.states[k], reference.states[k + 1], w)
+
+
+def check_effort(robot: ParallelRobot, needed: np.ndarray, what: str, way_out: str) -> np.ndarray:
+    """The URDF effort limits, after checking that ``needed`` (per actuator) fits in them.
+
+    Parameters
+    ----------
+    needed:
+        The force each actuator needs [N m or N].
+    what:
+        What needs it, for the message ("holding 'upright'").
+    way_out:
+        How to run without the limits, for the message.
+
+    Raises
+    ------
+    EffortLimitError
+        Naming each actuated joint over its limit, the needed and allowed
+        values, and ``way_out``; also when a limit is missing or zero.
+    """
+    units = robot.actuator_units
+    try:
+        limits = robot.effort_limits()
+    except RobotDescriptionError as exc:
+        raw = np.asarray(robot.model.effortLimit, dtype=float)[robot.actuated_v]
+        raise EffortLimitError(
+            f"{exc}; {what} needs {format_quantity(needed, units)}. Fix the URDF or {way_out}",
+            needed,
+            raw,
+            list(robot.actuated_names),
+        ) from None
+    over = [i for i in range(robot.nu) if abs(needed[i]) > limits[i] * (1 + 1e-9)]
+    if over:
+        items = ", ".join(
+            f"{robot.actuated_names[i]} needs {abs(needed[i]):.4g} {units[i]}, allowed "
+            f"{limits[i]:.4g} {units[i]}"
+            for i in over
+        )
+        raise EffortLimitError(
+            f"{robot.name}: {what} exceeds the URDF effort limits ({items}): the actuators "
+            f"would saturate and the robot fall. Raise the limits in {robot.description.urdf} "
+            f"(<limit effort=...>) if they are placeholders, or {way_out}",
+            np.abs(needed),
+            limits,
+            [robot.actuated_names[i] for i in over],
+        )
+    return limits
+
+
+def units_of(robot: ParallelRobot) -> dict[str, Any]:
+    """Units of each joint (position, velocity, acceleration, effort) and each actuator."""
+    return {
+        "joints": {j: dict(u) for j, u in robot.joint_units.items()},
+        "actuators": dict(zip(robot.actuated_names, robot.actuator_units, strict=True)),
+    }
+
+
+def by_unit(values: np.ndarray, units: Sequence[str]) -> dict[str, float]:
+    """Largest |value| among the columns of each unit: {"rad": ..., "m": ...}."""
+    out: dict[str, float] = {}
+    for unit in dict.fromkeys(units):
+        mask = np.array([u == unit for u in units])
+        out[unit] = float(np.abs(values[..., mask]).max()) if values.size else 0.0
+    return out
+
+
+def _by_unit_fields(
+    robot: ParallelRobot, res: SimulationResult, refs: np.ndarray
+) -> dict[str, Any]:
+    """Errors (in the velocity coordinates: q (-) q_ref) and actions by unit, and the units."""
+    nq = robot.nq
+    refs = np.broadcast_to(refs, res.states.shape)
+    if nq == robot.nv:
+        err = res.states[:, :nq] - refs[:, :nq]
+    else:
+        err = np.array(
+            [robot.difference(r[:nq], x[:nq]) for x, r in zip(res.states, refs, strict=True)]
+        )
+    q_units = robot.velocity_units("position")
+    return {
+        "max_error_by_unit": by_unit(err, q_units),
+        "final_error_by_unit": by_unit(err[-1:], q_units),
+        "max_action_by_unit": by_unit(res.actions, robot.actuator_units),
+        "units": units_of(robot),
+    }
 
 
 def joint_errors(robot: ParallelRobot, states: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
@@ -392,7 +515,8 @@ class TrackOptions:
     effort_limit:
         Saturate at the URDF effort limits.  Off by default, as in the paper,
         whose computed-torque controller "produces unbounded torques" at the
-        singularity; the LQR never comes near the limits on this task.
+        singularity; the LQR never comes near the limits on this task.  When
+        on, a reference whose actions exceed the limits is refused up front.
     controller:
         ``"lqr"`` (tangent-space trajectory LQR) or ``"ct"`` (computed torque).
     plant:
@@ -400,6 +524,8 @@ class TrackOptions:
     mujoco:
         MuJoCo settings when ``plant`` is ``"mujoco"``; MuJoCo clamps at the
         effort limits only with ``effort_limit``.
+    joint_limits:
+        URDF position limits in the run: ``"report"``, ``"stop"`` or ``"ignore"``.
     """
 
     seed: int = 0
@@ -410,6 +536,7 @@ class TrackOptions:
     controller: str = "lqr"
     plant: str = "pinocchio"
     mujoco: MujocoOptions = MujocoOptions()
+    joint_limits: str = "report"
 
 
 @dataclass(frozen=True)
@@ -437,6 +564,12 @@ class TrackReport:
         Times the reference crosses a forward singularity [s].
     files:
         The files written, if any.
+    max_error_by_unit, final_error_by_unit, max_action_by_unit, units:
+        As for :class:`HoldReport`.
+    final_holds:
+        Whether the reference's last action holds its last state, when it ends
+        at rest (:attr:`TrajectoryLQRResult.final_holds`); None otherwise or
+        for computed torque.
     """
 
     result: SimulationResult
@@ -450,6 +583,11 @@ class TrackReport:
     saturated: bool
     singularity_crossings: tuple[float, ...]
     files: tuple[Path, ...] = ()
+    max_error_by_unit: dict[str, float] = field(default_factory=dict)
+    final_error_by_unit: dict[str, float] = field(default_factory=dict)
+    max_action_by_unit: dict[str, float] = field(default_factory=dict)
+    units: dict[str, Any] = field(default_factory=dict)
+    final_holds: bool | None = None
 
     @property
     def controller(self) -> str:
@@ -476,6 +614,12 @@ class TrackReport:
             "rate": self.options.rate,
             "plant": self.result.plant,
             "plant_settings": self.result.plant_settings,
+            "max_error_by_unit": self.max_error_by_unit,
+            "final_error_by_unit": self.final_error_by_unit,
+            "max_action_by_unit": self.max_action_by_unit,
+            "joint_limits": self.result.limit_events,
+            "units": self.units,
+            "final_holds": self.final_holds,
         }
         if self.files:
             out["files"] = [str(f) for f in self.files]
@@ -534,6 +678,13 @@ def track_run(
     from parallel_lqr.planning import singularity_crossings
 
     _check_controller(options.controller)
+    if options.effort_limit:
+        check_effort(
+            robot,
+            np.abs(reference.actions).max(axis=0),
+            "the reference's feedforward action",
+            "track without saturation (leave out --effort-limit; TrackOptions(effort_limit=False))",
+        )
     crossings = singularity_crossings(robot, reference)
     pushes = tracking_disturbances(reference.duration, crossings, options)
     if options.controller == "lqr":
@@ -546,6 +697,7 @@ def track_run(
         effort_limit=options.effort_limit,
         progress=progress,
         raise_on_divergence=False,
+        joint_limits=options.joint_limits,
     )
     plant = make_plant(
         robot, options.plant, options.mujoco, rate=options.rate, limited=options.effort_limit
@@ -574,6 +726,8 @@ def track_run(
         max_commanded_action=float(np.abs(res.commanded).max()),
         saturated=res.saturated,
         singularity_crossings=tuple(float(t) for t in crossings),
+        final_holds=ctrl.result.final_holds if options.controller == "lqr" else None,
+        **_by_unit_fields(robot, res, refs),
     )
     files: list[Path] = []
     if out is not None:

@@ -31,6 +31,7 @@ from parallel_lqr.files import (
     short,
     write_file,
 )
+from parallel_lqr.joints import format_quantity, unit_label
 
 MAX_MESSAGE = 300
 """Longest error line printed [characters]."""
@@ -174,7 +175,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--noise", type=types.noise, default=0.0, help="measurement noise on q [rad]")
     p.add_argument("--delay", type=types.delay, default=0, help="control delay [periods]")
-    p.add_argument("--no-effort-limit", action="store_true", help="do not saturate")
+    p.add_argument(
+        "--no-effort-limit",
+        action="store_true",
+        help="do not saturate (nor refuse a holding action above the URDF effort limits)",
+    )
+    _joint_limit_option(p)
     _plant_arguments(p)
     p.add_argument("--out", default="parallel-lqr-stabilize", help="output folder")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -195,7 +201,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=types.rate, default=1000.0, help="controller rate [Hz] (1000)")
     p.add_argument("--trials", type=types.trials, help="campaign over N >= 1 seeds")
     _campaign_arguments(p)
-    p.add_argument("--effort-limit", action="store_true", help="saturate at the URDF effort limits")
+    p.add_argument(
+        "--effort-limit",
+        action="store_true",
+        help="saturate at the URDF effort limits (refuses a reference that needs more)",
+    )
+    _joint_limit_option(p)
     _plant_arguments(p)
     p.add_argument("--out", default="parallel-lqr-track", help="output folder")
     p.add_argument(
@@ -298,6 +309,28 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _joint_limit_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--stop-at-joint-limits",
+        action="store_true",
+        help="end a run, as failed, when a joint leaves its URDF position limits "
+        "(default: report the first time each joint does)",
+    )
+
+
+def _by_unit(values: dict[str, float], digits: int) -> str:
+    return ", ".join(f"{v:.{digits}g} {unit}" for unit, v in values.items())
+
+
+def _limit_lines(name: str, events: list[dict[str, Any]], units: dict[str, Any]) -> None:
+    for e in events:
+        unit = units["joints"][e["joint"]]["position"]
+        print(
+            f"{name}: joint {e['joint']} left its limits [{e['lower']:g}, {e['upper']:g}] {unit} "
+            f"at t = {e['time']:.4g} s ({e['value']:.4g} {unit})"
+        )
+
+
 def _cmd_robots(args: argparse.Namespace) -> int:
     from parallel_lqr.report import robots_report
 
@@ -392,21 +425,33 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(f"constraints      {report['n_constraints']} equations, rank {report['constraint_rank']}")
     print(f"state manifold   d_X = {report['state_dim']}")
     print(f"pose             {report['pose']}")
+    units = report["units"]
     for joint, value in report["configuration"].items():
-        print(f"  {joint:<14} {value: .6f}")
+        unit = units["joints"].get(joint.split(":")[0], {}).get("position", "")
+        print(f"  {joint:<14} {value: .6f} {unit}".rstrip())
     print(f"residual         {report['residual']:.3g}")
     print(
         f"singularity      {report['singularity_measure']:.3g}"
         " (smallest singular value of Phi_r; 0 at a forward singularity)"
     )
+    u_units = list(units["actuators"].values())
     eq = report["equilibrium"]
+    if not eq["holds"]:
+        print(f"holding action   none: {eq['diagnosis']}")
+        print("LQR              none (no action holds this pose)")
+        _print_effort(report["effort"], u_units)
+        return 0
     kind = (
         "unique" if eq["unique"] else f"a {eq['family_dim']}-parameter family (minimum norm shown)"
     )
-    print(f"holding action   {_vector(eq['u0'])} N m, {kind}")
+    print(f"holding action   {format_quantity(eq['u0'], u_units)}, {kind}")
     lqr = report["lqr"]
     if not eq["unique"]:
-        print(f"LQR action       {_vector(lqr['u0'])} N m, preload {_vector(lqr['preload'])} N m")
+        preload_unit = unit_label(u_units)
+        print(
+            f"LQR action       {format_quantity(lqr['u0'], u_units)}, "
+            f"preload {_vector(lqr['preload'])} {preload_unit}"
+        )
     print(f"controllability  margin {lqr['controllability_margin']:.3g} (PBH, relative)")
     print(f"open-loop poles  {_poles(lqr['open_loop_poles'])}")
     if lqr["closed_loop_poles"] is None:
@@ -417,7 +462,19 @@ def _cmd_check(args: argparse.Namespace) -> int:
             f"closed-loop      {_poles(lqr['closed_loop_poles'])}"
             f"  (k_q {w['k_q']:g}, k_v {w['k_v']:g}, k_u {w['k_u']:g})"
         )
+    _print_effort(report["effort"], u_units)
     return 0
+
+
+def _print_effort(effort: dict[str, Any], units: list[str]) -> None:
+    limits = [np.nan if v is None else v for v in effort["limits"].values()]
+    line = f"effort limits    {format_quantity(limits, units)}"
+    if effort["margin"] is not None:
+        margin = [np.nan if v is None else v for v in effort["margin"].values()]
+        line += f", margin {format_quantity(margin, units)} at the holding action"
+    print(line)
+    for warning in effort["warnings"]:
+        print(f"warning          {warning}")
 
 
 def _vector(values: Any) -> str:
@@ -475,6 +532,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             delay=args.delay,
             plant=args.plant,
             mujoco=_mujoco_options(args),
+            joint_limits="stop" if args.stop_at_joint_limits else "report",
         )
         html = args.html if name == controllers[0] else None
         report = hold_run(robot, options, out, html=html, progress=not args.json)
@@ -488,9 +546,12 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
     else:
         for name, rep in reports.items():
             print(
-                f"{name}: recovered={rep['recovered']} max error {rep['max_error']:.3g} rad, "
-                f"final {rep['final_error']:.2g} rad, max action {rep['max_action']:.4g} N m"
+                f"{name}: recovered={rep['recovered']} max error "
+                f"{_by_unit(rep['max_error_by_unit'], 3)}, final "
+                f"{_by_unit(rep['final_error_by_unit'], 2)}, max action "
+                f"{_by_unit(rep['max_action_by_unit'], 4)}"
             )
+            _limit_lines(name, rep["joint_limits"], rep["units"])
         print(f"wrote {out}/")
     return 0
 
@@ -514,6 +575,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
         effort_limit=args.effort_limit,
         plant=args.plant,
         mujoco=_mujoco_options(args),
+        joint_limits="stop" if args.stop_at_joint_limits else "report",
     )
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     if args.trials:
@@ -534,10 +596,13 @@ def _cmd_track(args: argparse.Namespace) -> int:
         for name in controllers:
             rep = summary[name]
             print(
-                f"{name}: tracked={rep['tracked']} max error {rep['max_error']:.3g} rad, "
-                f"final {rep['final_error']:.2g} rad, max action {rep['max_action']:.4g} N m, "
+                f"{name}: tracked={rep['tracked']} max error "
+                f"{_by_unit(rep['max_error_by_unit'], 3)}, final "
+                f"{_by_unit(rep['final_error_by_unit'], 2)}, "
+                f"max action {_by_unit(rep['max_action_by_unit'], 4)}, "
                 f"diverged at {rep['diverged_at']}"
             )
+            _limit_lines(name, rep["joint_limits"], rep["units"])
         print(f"singularity crossings at {summary[controllers[0]]['singularity_crossings']} s")
         print(f"wrote {args.out}/")
     return 0

@@ -40,12 +40,21 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dsysv as _sysv
 
-from parallel_lqr.errors import DynamicsError
+from parallel_lqr.errors import DynamicsError, EquilibriumError
+from parallel_lqr.joints import format_quantity
 from parallel_lqr.linalg import numerical_rank
 from parallel_lqr.robot import LOCAL, LWA
 
 if TYPE_CHECKING:
     from parallel_lqr.robot import ParallelRobot
+
+EQUILIBRIUM_TOL = 1e-6
+"""Relative tolerance of the equilibrium check: a pose counts as held when the best
+holding action leaves an acceleration ||g(x, u)|| of at most EQUILIBRIUM_TOL times
+max(1, ||g(x, 0)||), the free-fall acceleration of the unactuated robot at rest
+(norm over the joint accelerations, rad/s^2 and m/s^2).  Where some action holds,
+the least-squares residual is at rounding level (about 1e-14 on the shipped
+robots); where none does it is of the order of the free fall itself."""
 
 External = Mapping[str | int, np.ndarray] | None
 """External wrenches: frame name or id -> world-axis force (3) or wrench (6) at
@@ -140,9 +149,11 @@ class Equilibrium:
         Orthonormal basis (nu x k) of the directions along which the holding
         action can change; k = 0 when it is unique.
     preload:
-        Coordinates of ``u - u_min`` along ``family`` [N m].
+        Coordinates of ``u - u_min`` along ``family`` [N m or N].
     residual:
-        Norm of g(x, u) [rad/s^2].
+        Norm of g(x, u) [rad/s^2, m/s^2].
+    tolerance:
+        Residual up to which the pose counts as held (:data:`EQUILIBRIUM_TOL`).
     """
 
     x: np.ndarray
@@ -151,6 +162,12 @@ class Equilibrium:
     family: np.ndarray
     preload: np.ndarray
     residual: float
+    tolerance: float = float("inf")
+
+    @property
+    def holds(self) -> bool:
+        """True when the action holds the robot at rest (residual within tolerance)."""
+        return self.residual <= self.tolerance
 
     @property
     def unique(self) -> bool:
@@ -611,17 +628,33 @@ class ConstrainedDynamics:
         self,
         q: np.ndarray,
         preload: np.ndarray | float | tuple[float, ...] | None = None,
+        *,
+        check: bool = True,
+        where: str | None = None,
     ) -> Equilibrium:
         """Holding actions at rest at q: S u + J^T lam = h(q, 0) (gravity).
+
+        Solved in least squares; the pose counts as held when the residual
+        acceleration is within :data:`EQUILIBRIUM_TOL` of the free fall.
 
         Parameters
         ----------
         q:
             An assembled configuration.
         preload:
-            Coordinates along the family directions [N m]; ``None`` takes the
+            Coordinates along the family directions [N m or N]; ``None`` takes the
             minimum-norm action (see :func:`parallel_lqr.preload.holding_equilibrium`
             for the pose's preload and the robust default at singular poses).
+        check:
+            Raise :class:`EquilibriumError` when no action holds the pose
+            (``False``: return the best action, with ``holds`` False).
+        where:
+            How to name the pose in the error (default: its configuration).
+
+        Raises
+        ------
+        EquilibriumError
+            Naming the pose, the residual and the motion gravity drives.
         """
         robot = self.robot
         q = robot._check_q(q)
@@ -650,7 +683,57 @@ class ConstrainedDynamics:
         u = u_min + family @ s
         x = np.concatenate([q, v])
         residual = float(np.linalg.norm(self.g(x, u)))
-        return Equilibrium(x=x, u=u, u_min=u_min, family=family, preload=s, residual=residual)
+        tolerance = self.holding_tolerance(x)
+        eq = Equilibrium(
+            x=x, u=u, u_min=u_min, family=family, preload=s, residual=residual, tolerance=tolerance
+        )
+        if check and not eq.holds:
+            raise self.equilibrium_error(eq, where)
+        return eq
+
+    def holding_tolerance(self, x: np.ndarray) -> float:
+        """Acceleration residual up to which the state x at rest counts as held
+        (:data:`EQUILIBRIUM_TOL` of the free fall, at least EQUILIBRIUM_TOL)."""
+        fall = float(np.linalg.norm(self.g(x, np.zeros(self.robot.nu))[self.robot.nv :]))
+        return EQUILIBRIUM_TOL * max(1.0, fall)
+
+    def equilibrium_error(self, eq: Equilibrium, where: str | None = None) -> EquilibriumError:
+        """The error saying that no action holds ``eq.x``: residual, tolerance and
+        the motion gravity drives (joint accelerations, and the end effector's)."""
+        robot = self.robot
+        q = eq.x[: robot.nq]
+        acc = self.g(eq.x, eq.u)[robot.nv :]
+        norm = float(np.linalg.norm(acc))
+        motion = acc / norm if norm > 0 else acc
+        units = dict.fromkeys(robot.velocity_units("acceleration"))
+        joints = ", ".join(
+            f"{name} {m:+.2f}"
+            for name, m in zip(robot.velocity_names, motion, strict=True)
+            if abs(m) >= 0.005
+        )
+        end = ""
+        if robot.end_effector is not None:
+            pin.computeJointJacobians(self.model, self.data_d, q)
+            pin.updateFramePlacements(self.model, self.data_d)
+            jee = pin.getFrameJacobian(self.model, self.data_d, robot.end_effector, LWA)[:3]
+            p_acc = jee @ acc
+            if np.linalg.norm(p_acc) > 1e-9:
+                d = np.round(p_acc / np.linalg.norm(p_acc), 2) + 0.0
+                end = (
+                    f"; the end effector falls along ({d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f}) "
+                    f"at {np.linalg.norm(p_acc):.3g} m/s^2"
+                )
+        at = where or "q = [" + ", ".join(f"{v:.4g}" for v in q) + "]"
+        action = format_quantity(eq.u, robot.actuator_units)
+        message = (
+            f"{robot.name} at {at}: no action holds the robot at rest: the least-squares action "
+            f"{action} leaves an acceleration of {eq.residual:.3g} {' | '.join(units)} "
+            f"(tolerance {eq.tolerance:.2g}: EQUILIBRIUM_TOL {EQUILIBRIUM_TOL:g} of the free "
+            f"fall); gravity drives the motion ({joints}){end}, which neither the actuators nor "
+            "the loop closures can resist (a forward singularity with gravity along its "
+            "singular motion?). Hold another pose, or actuate another joint"
+        )
+        return EquilibriumError(message, eq, eq.residual, eq.tolerance, motion)
 
     # ----------------------------------------------------------------- energy
     def energy(self, x: np.ndarray) -> float:

@@ -91,6 +91,38 @@ class SingularityError(DynamicsError):
         super().__init__(message)
 
 
+class EquilibriumError(DynamicsError):
+    """No action holds the robot at rest at a pose (the statics have no solution).
+
+    The best (least-squares) action leaves an acceleration residual above
+    :data:`parallel_lqr.dynamics.EQUILIBRIUM_TOL` of the free-fall acceleration:
+    gravity drives a motion that no actuator force, with any constraint force,
+    can resist (typically a forward singularity with gravity along the
+    singular motion).
+
+    Attributes
+    ----------
+    equilibrium:
+        The :class:`~parallel_lqr.dynamics.Equilibrium` with the best action
+        (``holds`` is False).
+    residual:
+        Norm of the acceleration the best action leaves [rad/s^2, m/s^2].
+    tolerance:
+        The tolerance it exceeds.
+    motion:
+        Unit vector (nv) of the joint accelerations gravity drives.
+    """
+
+    def __init__(
+        self, message: str, equilibrium: Any, residual: float, tolerance: float, motion: Any
+    ) -> None:
+        self.equilibrium = equilibrium
+        self.residual = residual
+        self.tolerance = tolerance
+        self.motion = motion
+        super().__init__(message)
+
+
 class ControllerError(ParallelLQRError, ValueError):
     """A controller cannot be built from the given weights or reference."""
 
@@ -106,6 +138,24 @@ class NotStabilizableError(ControllerError):
 
     def __init__(self, message: str, modes: Any = None) -> None:
         self.modes = modes
+        super().__init__(message)
+
+
+class EffortLimitError(ControllerError):
+    """Holding a pose (or following a reference) needs more than the effort limits allow.
+
+    Attributes
+    ----------
+    needed, allowed:
+        Per actuator: the force needed and the limit [N m or N].
+    joints:
+        Names of the actuated joints over their limit.
+    """
+
+    def __init__(self, message: str, needed: Any, allowed: Any, joints: Any) -> None:
+        self.needed = needed
+        self.allowed = allowed
+        self.joints = joints
         super().__init__(message)
 
 

@@ -40,6 +40,45 @@ JOINT_TYPES = ("spherical", "fixed", *UNIVERSAL_TYPES)
 _REVOLUTE = {"x": pin.JointModelRX, "y": pin.JointModelRY, "z": pin.JointModelRZ}
 
 
+UNITS: dict[str, dict[str, str]] = {
+    "revolute": {
+        "position": "rad",
+        "velocity": "rad/s",
+        "acceleration": "rad/s^2",
+        "effort": "N m",
+    },
+    "prismatic": {"position": "m", "velocity": "m/s", "acceleration": "m/s^2", "effort": "N"},
+}
+"""Units of a joint's coordinate, rate, acceleration and generalized force, by joint kind.
+A ball joint's rotation vector and angular velocity take the revolute units."""
+
+
+def joint_kind(joint: pin.JointModel) -> str:
+    """``"prismatic"`` for Pinocchio's prismatic joints, ``"revolute"`` otherwise
+    (revolute, unbounded revolute, spherical: their coordinates are angles)."""
+    name = joint.shortname()
+    return "prismatic" if name.startswith("JointModelP") else "revolute"
+
+
+def unit_label(units: tuple[str, ...] | list[str]) -> str:
+    """One label for quantities in several units: ``rad``, or ``rad | m`` when mixed."""
+    seen = list(dict.fromkeys(units))
+    return " | ".join(seen)
+
+
+def format_quantity(values, units, digits: int = 4) -> str:
+    """``[1.2, 3.4] N m`` when every value has the same unit, else ``[1.2 N, 3.4 N m]``;
+    values at rounding level (below 1e-9 of the largest) print as 0."""
+    vals = np.asarray(values, dtype=float).ravel()
+    units = tuple(units)
+    scale = float(np.abs(vals).max()) if vals.size else 0.0
+    vals = np.where(np.abs(vals) <= 1e-9 * max(scale, 1.0), 0.0, vals) + 0.0
+    if len(set(units)) <= 1:
+        suffix = f" {units[0]}" if units else ""
+        return "[" + ", ".join(f"{v:.{digits}g}" for v in vals) + "]" + suffix
+    return "[" + ", ".join(f"{v:.{digits}g} {u}" for v, u in zip(vals, units, strict=True)) + "]"
+
+
 def universal_names(joint: str, kind: str) -> tuple[str, str]:
     """Names of the two revolute joints that replace ``joint`` as a universal joint."""
     a, b = kind[-2:]

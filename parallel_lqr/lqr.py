@@ -22,7 +22,8 @@ import numpy as np
 import scipy.linalg
 
 from parallel_lqr.dynamics import dynamics_of
-from parallel_lqr.errors import ControllerError, NotStabilizableError
+from parallel_lqr.errors import ControllerError, NotStabilizableError, RobotDescriptionError
+from parallel_lqr.joints import unit_label
 from parallel_lqr.linalg import numerical_rank
 from parallel_lqr.tangent import tangent_basis
 
@@ -201,16 +202,90 @@ def _raise_not_stabilizable(report: Stabilizability, where: str, hint: str = "")
     )
 
 
-def _preload_hint(robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray) -> str:
-    eq = dynamics_of(robot).equilibrium(x0[: robot.nq])
+def _stabilizability_hint(robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray) -> str:
+    """What would make the failing mode controllable, tested rather than guessed.
+
+    Along the holding family u = u_min + N s the linearisation is affine in s
+    (g is affine in u), so a mode that some preload makes controllable is
+    controllable for almost every s; a few members (0, fractions of the effort
+    scale along each direction, two generic combinations) are tested with the
+    PBH test before any preload is suggested.
+    """
+    dyn = dynamics_of(robot)
+    eq = dyn.equilibrium(x0[: robot.nq], check=False)
+    passive = ", ".join(robot.passive_names)
+    elsewhere = (
+        "another pose (away from this configuration), or an actuator on another joint"
+        + (f" (passive now: {passive})" if passive else "")
+        + ", would"
+    )
     if eq.unique:
-        return ""
-    s = eq.family.T @ (u0 - eq.u_min)
+        return ". The holding action here is unique, so no preload can change this; " + elsewhere
+    unit = unit_label(robot.actuator_units)
+    current = np.round(eq.family.T @ (u0 - eq.u_min), 3).tolist()
+    try:
+        scale = float(robot.effort_limits().max())
+    except RobotDescriptionError:
+        scale = max(1.0, 10.0 * float(np.abs(eq.u_min).max()))
+    k = eq.family_dim
+    members = [np.zeros(k)]
+    for c in (0.05, 0.25, 0.5, 1.0):
+        for i in range(k):
+            for sign in (1.0, -1.0):
+                s = np.zeros(k)
+                s[i] = sign * c * scale
+                members.append(s)
+    rng = np.random.default_rng(0)
+    members += [0.5 * scale * rng.standard_normal(k) for _ in range(2)]
+    found = []
+    for s in members:
+        a, b, _ = tangent_linearization(robot, x0, eq.u_min + eq.family @ s)
+        report = stabilizability(a, b)
+        if report.stabilizable:
+            found.append((report.margin, s))
+    tried = f"{len(members)} preloads up to {scale:.3g} {unit} tested"
+    if not found:
+        return (
+            f". The holding action here is a {k}-parameter family (this one has preload "
+            f"{current} {unit}), but no member of it makes the mode controllable ({tried}, PBH): "
+            "no preload can help; " + elsewhere
+        )
+    margin, s_best = max(found, key=lambda item: item[0])
     return (
-        f". The holding action here is not unique (a {eq.family_dim}-parameter family); this "
-        f"one has preload {np.round(s, 3).tolist()} N m. An antagonistic preload makes the mode "
-        "controllable: use parallel_lqr.holding_equilibrium(robot, pose) (its default or the "
-        "pose's preload) or give a non-zero preload"
+        f". The holding action here is a {k}-parameter family and this member (preload "
+        f"{current} {unit}) leaves the mode uncontrollable; others do not, e.g. preload "
+        f"{np.round(s_best, 3).tolist()} {unit} (PBH margin {margin:.2g}; {tried}): use "
+        "parallel_lqr.holding_equilibrium(robot, pose, preload=...), or the pose's preload "
+        "key, or leave both out for the robust default"
+    )
+
+
+def check_fixed_point(robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray, where: str) -> None:
+    """Refuse a fixed point that is not one: x0 must be at rest and u0 must hold it.
+
+    Raises
+    ------
+    EquilibriumError
+        When no action at all holds the robot at x0.
+    ControllerError
+        When x0 moves, or when u0 is not one of the actions that hold it.
+    """
+    dyn = dynamics_of(robot)
+    v = x0[robot.nq :]
+    if np.abs(v).max(initial=0.0) > 1e-9:
+        raise ControllerError(
+            f"{where}: x0 is not at rest (|v| = {np.linalg.norm(v):.3g}); a fixed point has v = 0"
+        )
+    residual = float(np.linalg.norm(dyn.g(x0, u0)))
+    tolerance = dyn.holding_tolerance(x0)
+    if residual <= tolerance:
+        return
+    best = dyn.equilibrium(x0[: robot.nq], check=False)
+    if not best.holds:
+        raise dyn.equilibrium_error(best)
+    raise ControllerError(
+        f"{where}: u0 does not hold x0 (acceleration residual {residual:.3g}, tolerance "
+        f"{tolerance:.2g}); the actions that do are parallel_lqr.holding_equilibrium(robot, q)"
     )
 
 
@@ -283,9 +358,14 @@ class FixedPointLQR:
 
     Raises
     ------
+    EquilibriumError
+        When no action holds the robot at x0 (the pose cannot be a fixed point).
+    ControllerError
+        When x0 is not at rest or u0 does not hold it.
     NotStabilizableError
-        When (A~, B~) fails the PBH test, naming the mode(s) and, at a
-        singular equilibrium, pointing at the preload.
+        When (A~, B~) fails the PBH test, naming the mode(s) and what would
+        help: a preload, tested on the holding family first, or else another
+        pose or actuator.
     """
 
     def __init__(
@@ -312,12 +392,13 @@ class FixedPointLQR:
             q_default if Q is None else Q, r_default if R is None else R, robot.ndx, robot.nu
         )
         self.robot = robot
+        check_fixed_point(robot, x0, u0, f"fixed-point LQR of {robot.name}")
         a, b, u_basis = tangent_linearization(robot, x0, u0)
         q_t = u_basis.T @ Q @ u_basis
         report = stabilizability(a, b)
         if not report.stabilizable:
             _raise_not_stabilizable(
-                report, f"fixed-point LQR of {robot.name}", _preload_hint(robot, x0, u0)
+                report, f"fixed-point LQR of {robot.name}", _stabilizability_hint(robot, x0, u0)
             )
         if rate is None:
             s = _riccati(a, b, q_t, R, f"fixed-point LQR of {robot.name}", discrete=False)
@@ -496,15 +577,14 @@ class TrajectoryLQR:
         self.robot, self.reference = robot, reference
         for k in (0, -1):  # a held equilibrium at either end must be stabilizable
             x_k, u_k = reference.states[k], reference.actions[k]
-            if (
-                np.linalg.norm(x_k[robot.nq :]) < 1e-9
-                and np.linalg.norm(dynamics_of(robot).g(x_k, u_k)) < 1e-7
-            ):
+            if np.linalg.norm(x_k[robot.nq :]) < 1e-9 and np.linalg.norm(
+                dynamics_of(robot).g(x_k, u_k)
+            ) <= dynamics_of(robot).holding_tolerance(x_k):
                 a, b, _ = tangent_linearization(robot, x_k, u_k)
                 report = stabilizability(a, b)
                 if not report.stabilizable:
                     where = f"trajectory LQR of {robot.name} (t = {reference.times[k]:g} s)"
-                    _raise_not_stabilizable(report, where, _preload_hint(robot, x_k, u_k))
+                    _raise_not_stabilizable(report, where, _stabilizability_hint(robot, x_k, u_k))
         times = reference.times
         n_knots, d = times.size, robot.state_dim
         u_all, ud_all = continuous_basis(robot, reference)

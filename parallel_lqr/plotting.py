@@ -30,6 +30,20 @@ def shade_disturbances(ax, disturbances: Sequence[Disturbance]) -> None:
         ax.axvspan(d.start, d.start + d.duration, color="0.85", zorder=0, lw=0)
 
 
+def _units_of(result: SimulationResult, n: int, attr: str, default: str) -> tuple[str, ...]:
+    units = tuple(getattr(result, attr, ()) or ())
+    return units if len(units) == n else (default,) * n
+
+
+def _axis_label(quantity: str, units: Sequence[str]) -> str:
+    """``joint error [rad]``, or ``joint error [rad | m]`` with mixed units."""
+    return f"{quantity} [{' | '.join(dict.fromkeys(units))}]"
+
+
+def _line_label(name: str, unit: str, mixed: bool) -> str:
+    return f"{name} [{unit}]" if mixed else name
+
+
 def plot_errors(
     result: SimulationResult,
     x_ref: np.ndarray,
@@ -37,7 +51,11 @@ def plot_errors(
     title: str = "",
     action_panel: bool = True,
 ) -> Figure:
-    """Fig. 5 style: each joint's error over time, grey bands where a force acts."""
+    """Fig. 5 style: each joint's error over time, grey bands where a force acts.
+
+    Axes carry the joints' units (rad for revolute, m for prismatic joints;
+    N m and N for the actions); with mixed units each line names its own.
+    """
     plt = _pyplot()
     rows = 2 if action_panel else 1
     fig, axes = plt.subplots(rows, 1, figsize=(9, 3.2 * rows), sharex=True, squeeze=False)
@@ -45,9 +63,11 @@ def plot_errors(
     nq = len(result.joint_names)
     err = result.states[:, :nq] - np.asarray(x_ref)[:nq]
     shade_disturbances(ax, result.disturbances)
+    q_units = _units_of(result, nq, "joint_units", "rad")
+    mixed = len(set(q_units)) > 1
     for i, name in enumerate(result.joint_names):
-        ax.plot(result.times, err[:, i], lw=1.2, label=name)
-    ax.set_ylabel("joint error [rad]")
+        ax.plot(result.times, err[:, i], lw=1.2, label=_line_label(name, q_units[i], mixed))
+    ax.set_ylabel(_axis_label("joint error", q_units))
     ax.legend(loc="upper right", ncol=nq, fontsize=8)
     ax.grid(alpha=0.3)
     if title:
@@ -55,9 +75,12 @@ def plot_errors(
     if action_panel:
         ax2 = axes[1, 0]
         shade_disturbances(ax2, result.disturbances)
+        u_units = _units_of(result, len(result.actuated_names), "actuator_units", "N m")
+        u_mixed = len(set(u_units)) > 1
         for i, name in enumerate(result.actuated_names):
-            ax2.plot(result.times, result.actions[:, i], lw=1.2, label=f"u {name}")
-        ax2.set_ylabel("action [N m]")
+            label = _line_label(f"u {name}", u_units[i], u_mixed)
+            ax2.plot(result.times, result.actions[:, i], lw=1.2, label=label)
+        ax2.set_ylabel(_axis_label("action", u_units))
         ax2.legend(loc="upper right", fontsize=8)
         ax2.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")
@@ -79,14 +102,17 @@ def plot_tracking(
     for ax, (label, res) in zip(axes[:, 0], results.items(), strict=True):
         shade_disturbances(ax, res.disturbances)
         nq = len(res.joint_names)
+        q_units = _units_of(res, nq, "joint_units", "rad")
+        mixed = len(set(q_units)) > 1
         for i, name in enumerate(res.joint_names):
-            (line,) = ax.plot(res.times, res.states[:, i], lw=1.3, label=name)
+            label = _line_label(name, q_units[i], mixed)
+            (line,) = ax.plot(res.times, res.states[:, i], lw=1.3, label=label)
             ax.plot(reference_times, reference_states[:, i], "--", color=line.get_color(), lw=1)
         for t in crossings:
             ax.axvline(t, color="k", lw=1.2)
         if res.diverged_at is not None:
             ax.axvline(res.diverged_at, color="r", lw=1, ls=":")
-        ax.set_ylabel("angle [rad]")
+        ax.set_ylabel(_axis_label("joint position", q_units))
         ax.set_title(label)
         ax.grid(alpha=0.3)
         ax.legend(loc="upper left", ncol=nq, fontsize=8)

@@ -66,16 +66,23 @@ def holding_equilibrium(
     Returns
     -------
     Equilibrium
+
+    Raises
+    ------
+    EquilibriumError
+        When no action holds the robot at the pose (:data:`~parallel_lqr.dynamics.EQUILIBRIUM_TOL`).
     """
     name: str | None = None
+    where = None
     if pose is None or isinstance(pose, str):
         name = pose or robot.default_pose_name()
         q = robot.pose(name)
+        where = f"pose {name!r}" if name is not None else "its zero configuration"
         if preload is None and name in robot.description.poses:
             preload = robot.description.poses[name].preload
     else:
         q = robot.project_configuration(pose)
-    eq = dynamics_of(robot).equilibrium(q, preload=preload)
+    eq = dynamics_of(robot).equilibrium(q, preload=preload, where=where)
     if preload is None and not eq.unique:
         chosen = _DEFAULTS.setdefault(robot, {})
         key = name if name is not None else tuple(np.round(q, 12))

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from parallel_lqr.dynamics import dynamics_of
+from parallel_lqr.dynamics import EQUILIBRIUM_TOL, dynamics_of
 from parallel_lqr.errors import NotStabilizableError
 from parallel_lqr.lqr import FixedPointLQR, stabilizability, tangent_linearization
 from parallel_lqr.preload import holding_equilibrium
@@ -42,15 +42,98 @@ def check_report(robot: ParallelRobot | str | Path, pose: str | None = None) -> 
         "residual": float(np.linalg.norm(robot.residual(q))),
         "singularity_measure": robot.singularity_measure(q),
     }
-    eq_min = dynamics_of(robot).equilibrium(q)
-    report["equilibrium"] = {
-        "u0": eq_min.u_min.tolist(),
+    report["units"] = {
+        "joints": {j: dict(u) for j, u in robot.joint_units.items()},
+        "actuators": dict(zip(robot.actuated_names, robot.actuator_units, strict=True)),
+    }
+    where = f"pose {name!r}" if name is not None else "its zero configuration"
+    eq_min = dynamics_of(robot).equilibrium(q, check=False)
+    equilibrium: dict[str, Any] = {
+        "holds": eq_min.holds,
+        "u0": eq_min.u_min.tolist() if eq_min.holds else None,
         "acceleration_residual": eq_min.residual,
+        "tolerance": eq_min.tolerance,
+        "relative_tolerance": EQUILIBRIUM_TOL,
         "unique": eq_min.unique,
         "family_dim": eq_min.family_dim,
     }
+    report["equilibrium"] = equilibrium
+    if not eq_min.holds:
+        equilibrium["best_action"] = eq_min.u.tolist()
+        equilibrium["diagnosis"] = str(dynamics_of(robot).equilibrium_error(eq_min, where))
+        report["lqr"] = None
+        report["effort"] = effort_report(robot, None)
+        return report
     report["lqr"] = lqr_report(robot, name if name is not None else q)
+    report["effort"] = effort_report(robot, np.asarray(report["lqr"]["u0"]))
     return report
+
+
+PLACEHOLDER_FACTOR = 10.0
+"""An effort limit looks like a placeholder when holding the pose needs more than
+this many times it (or when it is missing, not positive, not finite, or exactly 1,
+the value URDF exporters often write by default)."""
+
+
+def effort_report(robot: ParallelRobot, holding: np.ndarray | None) -> dict[str, Any]:
+    """URDF effort limits of the actuators, the holding action's needs and the margin.
+
+    Parameters
+    ----------
+    robot:
+        The robot.
+    holding:
+        The holding action the controller would hold [N m or N], or ``None``
+        when no action holds the pose.
+
+    Returns
+    -------
+    dict
+        ``limits``, ``holding`` and ``margin`` (limit - |holding|), each a
+        mapping actuator -> value (``None`` for a missing or non-finite
+        limit); ``placeholders``, the actuators whose limit looks like a
+        placeholder (:data:`PLACEHOLDER_FACTOR`); ``exceeded``, those whose
+        limit the holding action exceeds; ``warnings``, one sentence each.
+    """
+    names = robot.actuated_names
+    units = robot.actuator_units
+    raw = np.asarray(robot.model.effortLimit, dtype=float)[robot.actuated_v]
+    limits = {n: (float(v) if np.isfinite(v) else None) for n, v in zip(names, raw, strict=True)}
+    need = None if holding is None else np.abs(np.asarray(holding, dtype=float))
+    placeholders, exceeded, warnings = [], [], []
+    for i, name in enumerate(names):
+        limit, unit = raw[i], units[i]
+        needed = None if need is None else float(need[i])
+        if not np.isfinite(limit) or limit <= 0 or limit == 1.0:
+            placeholders.append(name)
+        elif needed is not None and needed > PLACEHOLDER_FACTOR * limit:
+            placeholders.append(name)
+        if needed is not None and np.isfinite(limit) and needed > limit:
+            exceeded.append(name)
+        if name in placeholders:
+            what = f"holding needs {needed:.4g} {unit}" if needed is not None else "no holding need"
+            warnings.append(
+                f"{name}: effort limit {limit:g} {unit} looks like a placeholder ({what}); "
+                "set the URDF <limit effort=...> to the actuator's real limit"
+            )
+        elif name in exceeded:
+            warnings.append(
+                f"{name}: holding needs {needed:.4g} {unit}, "
+                f"above the effort limit {limit:g} {unit}"
+            )
+    return {
+        "limits": limits,
+        "holding": None if need is None else dict(zip(names, need.tolist(), strict=True)),
+        "margin": None
+        if need is None
+        else {
+            n: (None if limits[n] is None else limits[n] - float(need[i]))
+            for i, n in enumerate(names)
+        },
+        "placeholders": placeholders,
+        "exceeded": exceeded,
+        "warnings": warnings,
+    }
 
 
 def lqr_report(robot: ParallelRobot, pose: str | np.ndarray) -> dict[str, Any]:

@@ -49,7 +49,13 @@ from parallel_lqr.description import (
     load_description,
 )
 from parallel_lqr.errors import AssemblyError, DynamicsError, RobotDescriptionError
-from parallel_lqr.joints import random_configuration, replace_joints, universal_names
+from parallel_lqr.joints import (
+    UNITS,
+    joint_kind,
+    random_configuration,
+    replace_joints,
+    universal_names,
+)
 from parallel_lqr.linalg import min_norm_solve, numerical_rank
 from parallel_lqr.urdf import build_model, check_urdf, read_urdf
 
@@ -235,6 +241,40 @@ class ParallelRobot:
         for name, joint in zip(self.joint_names, self.model.joints[1:], strict=True):
             out += [name] if joint.nq == 1 else [f"{name}:q{a}" for a in "xyzw"[: joint.nq]]
         return tuple(out)
+
+    # ------------------------------------------------------------------ units
+    @cached_property
+    def joint_units(self) -> dict[str, dict[str, str]]:
+        """Joint name -> units of its position, velocity, acceleration and effort
+        (rad, rad/s, rad/s^2, N m for revolute and ball joints; m, m/s, m/s^2, N
+        for prismatic ones)."""
+        return {
+            name: dict(UNITS[joint_kind(joint)])
+            for name, joint in zip(self.joint_names, self.model.joints[1:], strict=True)
+        }
+
+    def velocity_units(self, quantity: str = "position") -> tuple[str, ...]:
+        """The unit of ``quantity`` (position, velocity, acceleration, effort) for
+        each velocity coordinate (nv entries)."""
+        return tuple(self.joint_units[j][quantity] for j in self.velocity_joints)
+
+    @property
+    def actuator_units(self) -> tuple[str, ...]:
+        """The unit of each action component: N m (revolute) or N (prismatic)."""
+        return tuple(self.joint_units[j]["effort"] for j in self.actuated_names)
+
+    def position_limits(self) -> dict[str, tuple[float, float]]:
+        """URDF position limits (lower, upper) of the one-degree-of-freedom joints
+        that have finite ones [rad or m]; ball joints and continuous joints have none."""
+        out = {}
+        low, high = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        for name, joint in zip(self.joint_names, self.model.joints[1:], strict=True):
+            if joint.nq != 1:
+                continue
+            lo, hi = float(low[joint.idx_q]), float(high[joint.idx_q])
+            if np.isfinite(lo) and np.isfinite(hi) and max(abs(lo), abs(hi)) < 1e10 and lo < hi:
+                out[name] = (lo, hi)
+        return out
 
     # ------------------------------------------------------ Lie-group state
     def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:

@@ -125,6 +125,12 @@ class SimulationOptions:
         divergence; otherwise return the partial result with ``diverged_at``.
     progress:
         Show a progress bar.
+    joint_limits:
+        What the URDF position limits do (:meth:`ParallelRobot.position_limits`):
+        ``"report"`` (default) records a ``position_limit`` event the first time
+        each joint leaves its range; ``"stop"`` also ends the run there, as a
+        failure (``diverged_at``, as a robot stopping at a hard stop or an
+        interlock would); ``"ignore"`` does neither.
     """
 
     rate: float = 1000.0
@@ -137,6 +143,7 @@ class SimulationOptions:
     residual_limit: float = 1e-3
     raise_on_divergence: bool = True
     progress: bool = False
+    joint_limits: str = "report"
 
 
 @dataclass
@@ -158,7 +165,9 @@ class SimulationResult:
     residuals:
         ||F(x)|| before projection at each time (the drift of one period).
     events:
-        Saturations, divergence: dicts with ``time``, ``kind`` and details.
+        Saturations, position limits, divergence: dicts with ``time``, ``kind``
+        and details (``position_limit``: ``joint``, ``value``, ``lower``,
+        ``upper``, the first time each joint leaves its URDF range).
     disturbances:
         The disturbance windows applied.
     joint_names, actuated_names:
@@ -168,6 +177,9 @@ class SimulationResult:
     plant, plant_settings:
         The plant's :attr:`~parallel_lqr.plant.Plant.name` and
         :attr:`~parallel_lqr.plant.Plant.settings`.
+    joint_units, actuator_units:
+        Position unit of each joint (rad or m) and effort unit of each
+        actuator (N m or N), for reports and figure axes.
     """
 
     times: np.ndarray
@@ -183,10 +195,17 @@ class SimulationResult:
     diverged_at: float | None = None
     plant: str = "pinocchio"
     plant_settings: dict[str, Any] = field(default_factory=dict)
+    joint_units: tuple[str, ...] = ()
+    actuator_units: tuple[str, ...] = ()
 
     @property
     def saturated(self) -> bool:
         return any(e["kind"] == "saturation" for e in self.events)
+
+    @property
+    def limit_events(self) -> list[dict[str, Any]]:
+        """The ``position_limit`` events: first time each joint left its URDF range."""
+        return [e for e in self.events if e["kind"] == "position_limit"]
 
     def save(self, path: str | Path) -> Path:
         """Write the record as ``.npz`` (everything) or ``.csv`` (the time series)."""
@@ -206,6 +225,8 @@ class SimulationResult:
             "diverged_at": self.diverged_at,
             "plant": self.plant,
             "plant_settings": self.plant_settings,
+            "joint_units": list(self.joint_units),
+            "actuator_units": list(self.actuator_units),
         }
 
         def table() -> tuple[list[str], np.ndarray]:
@@ -260,6 +281,8 @@ class SimulationResult:
                 diverged_at=meta["diverged_at"],
                 plant=meta.get("plant", "pinocchio"),
                 plant_settings=meta.get("plant_settings", {}),
+                joint_units=tuple(meta.get("joint_units", ())),
+                actuator_units=tuple(meta.get("actuator_units", ())),
             )
         except (KeyError, ValueError, TypeError, AttributeError) as exc:
             raise FileError(path, f"not a simulation record ({short(str(exc))[1:-1]})") from None
@@ -313,6 +336,18 @@ def simulate(
         raise DynamicsError(f"rate must be positive, got {rate}")
     if not (math.isfinite(duration) and duration >= 0 and math.isfinite(rate)):
         raise DynamicsError(f"duration and rate must be finite, got {duration} s at {rate} Hz")
+    if options.joint_limits not in ("report", "stop", "ignore"):
+        raise DynamicsError(
+            f"joint_limits must be 'report', 'stop' or 'ignore', got {options.joint_limits!r}"
+        )
+    ranges = model.position_limits() if options.joint_limits != "ignore" else {}
+    lim_names = list(ranges)
+    lim_idx = np.array(
+        [model.model.joints[model.model.getJointId(n)].idx_q for n in lim_names], dtype=int
+    )
+    lim_lo = np.array([ranges[n][0] for n in lim_names])
+    lim_hi = np.array([ranges[n][1] for n in lim_names])
+    lim_seen = np.zeros(len(lim_names), dtype=bool)
     dt = 1.0 / rate
     n_steps = int(round(duration * rate))
     if n_steps > MAX_STEPS:
@@ -359,6 +394,10 @@ def simulate(
             diverged_at=diverged_at,
             plant=plant.name,
             plant_settings=dict(plant.settings),
+            joint_units=tuple(
+                model.joint_units[c.split(":")[0]]["position"] for c in model.configuration_names
+            ),
+            actuator_units=model.actuator_units,
         )
 
     try:
@@ -367,6 +406,30 @@ def simulate(
             times[k] = t
             states[k] = x
             filled = k + 1
+            if lim_idx.size:
+                q_lim = x[lim_idx]
+                out = ((q_lim < lim_lo) | (q_lim > lim_hi)) & ~lim_seen
+                if out.any():
+                    for i in np.flatnonzero(out):
+                        events.append(
+                            {
+                                "time": t,
+                                "kind": "position_limit",
+                                "joint": lim_names[i],
+                                "value": float(q_lim[i]),
+                                "lower": float(lim_lo[i]),
+                                "upper": float(lim_hi[i]),
+                            }
+                        )
+                    lim_seen |= out
+                    if options.joint_limits == "stop":
+                        first = lim_names[int(np.flatnonzero(out)[0])]
+                        diverged_at = t
+                        message = f"joint {first} left its URDF position limits"
+                        events.append({"time": t, "kind": "divergence", "reason": message})
+                        if k:
+                            actions[k], commanded[k] = actions[k - 1], commanded[k - 1]
+                        break
             external: dict[Any, np.ndarray] = {}
             for d in windows:
                 if d.active(t + 1e-12):
