@@ -174,3 +174,59 @@ def make_five_bar(tmp: Path, d: float, big: float, small: float, load: float) ->
     path = tmp / "fb.yaml"
     path.write_text(yaml.safe_dump(desc))
     return path
+
+
+def make_five_bar_variant(
+    tmp: Path,
+    *,
+    gravity: tuple[float, float, float] | None = None,
+    effort: str | None = None,
+    extra_pendulum: bool = False,
+) -> Path:
+    """The shipped five-bar with one thing changed (issue 15's honest statics):
+
+    ``gravity`` (e.g. along the singular motion at ``upright``, horizontal);
+    ``effort`` written as every joint's URDF effort limit (``"1"``, a placeholder);
+    ``extra_pendulum``: an unactuated pendulum hinged to the ground, balanced upright
+    at every pose, whose unstable mode no actuator reaches.
+    """
+    text = (ROOT / "robots" / "five_bar" / "five_bar.urdf").read_text()
+    if effort is not None:
+        text = text.replace('effort="150.0"', f'effort="{effort}"')
+    if extra_pendulum:
+        text = text.replace(
+            "</robot>",
+            """  <link name="pendulum">
+    <inertial><origin xyz="0 0.5 0"/><mass value="1.0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <joint name="pendulum_hinge" type="revolute">
+    <parent link="base_link"/><child link="pendulum"/>
+    <origin xyz="2.0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-6.3" upper="6.3" effort="0" velocity="10"/>
+  </joint>
+</robot>""",
+        )
+    (tmp / "variant.urdf").write_text(text)
+    desc = yaml.safe_load(FIVE_BAR.read_text())
+    desc["urdf"] = "variant.urdf"
+    desc["name"] = "five_bar_variant"
+    if gravity is not None:
+        desc["gravity"] = list(gravity)
+        desc["poses"]["upright"]["preload"] = 0.0
+    path = tmp / "variant.yaml"
+    path.write_text(yaml.safe_dump(desc))
+    return path
+
+
+@pytest.fixture(scope="session")
+def five_bar_sideways(tmp_path_factory) -> Path:
+    """The five-bar with gravity along -x: at ``upright`` gravity acts along the singular
+    motion (the end effector's horizontal motion), so no action holds that pose."""
+    return make_five_bar_variant(tmp_path_factory.mktemp("sideways"), gravity=(-9.81, 0.0, 0.0))
+
+
+@pytest.fixture(scope="session")
+def five_bar_effort_one(tmp_path_factory) -> Path:
+    """The five-bar whose URDF says effort="1" for every joint (a placeholder)."""
+    return make_five_bar_variant(tmp_path_factory.mktemp("effort_one"), effort="1")
