@@ -467,6 +467,11 @@ class TrajectoryLQRResult:
         ``basis`` (:func:`continuous_basis`), ``linearisation`` (g_x, g_u at
         the knots and A~, B~) and ``riccati`` (:func:`riccati_backward`);
         what the benchmarks report as the share of each part.
+    final_holds:
+        Whether the reference's last action holds its last state at rest
+        (:data:`~parallel_lqr.dynamics.EQUILIBRIUM_TOL`); ``None`` when the
+        reference does not end at rest.  Past the end the law keeps the last
+        knot, so False means the robot will not stay where the reference ends.
     """
 
     times: np.ndarray
@@ -480,6 +485,7 @@ class TrajectoryLQRResult:
     S_final: np.ndarray
     min_eig_S: float
     timings: Mapping[str, float] = field(default_factory=dict)
+    final_holds: bool | None = None
 
 
 def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.ndarray, np.ndarray]:
@@ -628,9 +634,15 @@ class TrajectoryLQR:
             "riccati": t_riccati,
             "total": time.perf_counter() - start,
         }
+        x_f, u_f = reference.states[-1], reference.actions[-1]
+        final_holds = None
+        if np.linalg.norm(x_f[robot.nq :]) < 1e-9:
+            dyn = dynamics_of(robot)
+            final_holds = bool(np.linalg.norm(dyn.g(x_f, u_f)) <= dyn.holding_tolerance(x_f))
         self.result = TrajectoryLQRResult(
-            times, k_all, g_all, s_all, u_all, ud_all, a_all, b_all, S_final, min_eig, timings
-        )
+            times, k_all, g_all, s_all, u_all, ud_all, a_all, b_all, S_final, min_eig, timings,
+            final_holds,
+        )  # fmt: skip
         self._init_law(reference, g_all)
 
     def _init_law(self, reference: Trajectory, g_all: np.ndarray) -> None:

@@ -339,3 +339,13 @@ def _assert_silent_about_holding(capsys, tmp_path: Path, robot: str, pose: str |
     err = capsys.readouterr()
     assert "no action holds" in err.err and "recovered" not in err.out
     assert not (tmp_path / "out").exists()  # refused before writing anything
+
+
+def test_trajectory_lqr_says_whether_the_reference_ends_held(five_bar):
+    eq = pl.holding_equilibrium(five_bar, "home")
+    times = np.linspace(0.0, 0.2, 21)
+    states = np.tile(eq.x, (times.size, 1))
+    held = pl.Trajectory(times, states, np.tile(eq.u, (times.size, 1)))
+    assert pl.TrajectoryLQR(five_bar, held).result.final_holds is True
+    dropped = pl.Trajectory(times, states, np.tile(eq.u + 5.0, (times.size, 1)))
+    assert pl.TrajectoryLQR(five_bar, dropped).result.final_holds is False

@@ -18,7 +18,9 @@ loop_closures:
     frame_b: rod2
     offset_b: [0.0, 0.0, 0.0]
 weights:
-  # per-joint weights over mixed units: k_q on rad (r1, r2) and m (p1, p2), k_u on N
+  # weights over mixed units: k_q on rad (r1, r2) and m (p1, p2), k_u on N. With the default
+  # k_u = 2 the loop is too slow to recover between case A's pushes (3 s apart); 0.02 recovers
+  # at home, low and reach (docs/theory.md, "Units and weights over mixed joints").
   k_q: 300.0
   k_v: 10.0
   k_u: 0.02
