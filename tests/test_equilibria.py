@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import parallel_lqr as pl
-from parallel_lqr.cases import HoldOptions, hold_pose
+from parallel_lqr.cases import HoldOptions, hold_run
 from parallel_lqr.cli import main
 from parallel_lqr.dynamics import EQUILIBRIUM_TOL, dynamics_of
 from parallel_lqr.errors import (
@@ -167,16 +167,16 @@ def test_stabilize_refuses_placeholder_effort_limits_naming_the_joints(
 def test_no_effort_limit_runs_anyway(five_bar_effort_one, tmp_path):
     robot = pl.load_robot(five_bar_effort_one)
     with pytest.raises(EffortLimitError, match="effort_limit=False") as info:
-        hold_pose(robot, HoldOptions(duration=0.2))
+        hold_run(robot, HoldOptions(duration=0.2))
     assert info.value.joints == ["q1", "q5"]
-    _, report = hold_pose(robot, HoldOptions(duration=0.2, effort_limit=False))
-    assert report["diverged_at"] is None
+    report = hold_run(robot, HoldOptions(duration=0.2, effort_limit=False))
+    assert report.diverged_at is None
 
 
 def test_zero_effort_limits_are_refused_with_the_way_out(tmp_path):
     robot = pl.load_robot(make_five_bar_variant(tmp_path, effort="0"))
     with pytest.raises(EffortLimitError, match=r"q1 \(0\), q5 \(0\).*--no-effort-limit"):
-        hold_pose(robot, HoldOptions(duration=0.2))
+        hold_run(robot, HoldOptions(duration=0.2))
 
 
 def test_track_with_effort_limit_refuses_a_reference_that_needs_more(five_bar_effort_one, tmp_path):
