@@ -726,7 +726,7 @@ def track_run(
         max_commanded_action=float(np.abs(res.commanded).max()),
         saturated=res.saturated,
         singularity_crossings=tuple(float(t) for t in crossings),
-        final_holds=ctrl.result.final_holds if options.controller == "lqr" else None,
+        final_holds=getattr(getattr(ctrl, "result", None), "final_holds", None),
         **_by_unit_fields(robot, res, refs),
     )
     files: list[Path] = []
