@@ -280,7 +280,7 @@ def hold_run(
             robot,
             eq.u,
             f"holding {pose!r}{preload}",
-            "run without saturation: --no-effort-limit (HoldOptions(effort_limit=False))",
+            "use --no-effort-limit (effort_limit=False)",
         )
     if options.controller == "lqr":
         ctrl: Any = FixedPointLQR(robot, eq)
@@ -396,7 +396,7 @@ def check_effort(robot: ParallelRobot, needed: np.ndarray, what: str, way_out: s
     except RobotDescriptionError as exc:
         raw = np.asarray(robot.model.effortLimit, dtype=float)[robot.actuated_v]
         raise EffortLimitError(
-            f"{exc}; {what} needs {format_quantity(needed, units)}. Fix the URDF or {way_out}",
+            f"{exc}; {what} needs {format_quantity(needed, units)}; {way_out}",
             needed,
             raw,
             list(robot.actuated_names),
@@ -404,14 +404,13 @@ def check_effort(robot: ParallelRobot, needed: np.ndarray, what: str, way_out: s
     over = [i for i in range(robot.nu) if abs(needed[i]) > limits[i] * (1 + 1e-9)]
     if over:
         items = ", ".join(
-            f"{robot.actuated_names[i]} needs {abs(needed[i]):.4g} {units[i]}, allowed "
-            f"{limits[i]:.4g} {units[i]}"
+            f"{robot.actuated_names[i]} {abs(needed[i]):.4g} {units[i]} "
+            f"> {limits[i]:.4g} {units[i]}"
             for i in over
         )
         raise EffortLimitError(
-            f"{robot.name}: {what} exceeds the URDF effort limits ({items}): the actuators "
-            f"would saturate and the robot fall. Raise the limits in {robot.description.urdf} "
-            f"(<limit effort=...>) if they are placeholders, or {way_out}",
+            f"{robot.name}: {what} needs more than the URDF effort limits ({items}); fix "
+            f"<limit effort> in {robot.description.urdf.name} or {way_out}",
             np.abs(needed),
             limits,
             [robot.actuated_names[i] for i in over],
@@ -683,7 +682,7 @@ def track_run(
             robot,
             np.abs(reference.actions).max(axis=0),
             "the reference's feedforward action",
-            "track without saturation (leave out --effort-limit; TrackOptions(effort_limit=False))",
+            "leave out --effort-limit (effort_limit=False)",
         )
     crossings = singularity_crossings(robot, reference)
     pushes = tracking_disturbances(reference.duration, crossings, options)

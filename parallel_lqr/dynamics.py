@@ -41,7 +41,6 @@ import pinocchio as pin
 from scipy.linalg.lapack import dsysv as _sysv
 
 from parallel_lqr.errors import DynamicsError, EquilibriumError
-from parallel_lqr.joints import format_quantity
 from parallel_lqr.linalg import numerical_rank
 from parallel_lqr.robot import LOCAL, LWA
 
@@ -706,10 +705,11 @@ class ConstrainedDynamics:
         norm = float(np.linalg.norm(acc))
         motion = acc / norm if norm > 0 else acc
         units = dict.fromkeys(robot.velocity_units("acceleration"))
+        largest = np.argsort(-np.abs(motion))[:4]
         joints = ", ".join(
-            f"{name} {m:+.2f}"
-            for name, m in zip(robot.velocity_names, motion, strict=True)
-            if abs(m) >= 0.005
+            f"{robot.velocity_names[i]} {motion[i]:+.2f}"
+            for i in sorted(largest)
+            if abs(motion[i]) >= 0.005
         )
         end = ""
         if robot.end_effector is not None:
@@ -719,19 +719,13 @@ class ConstrainedDynamics:
             p_acc = jee @ acc
             if np.linalg.norm(p_acc) > 1e-9:
                 d = np.round(p_acc / np.linalg.norm(p_acc), 2) + 0.0
-                end = (
-                    f"; the end effector falls along ({d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f}) "
-                    f"at {np.linalg.norm(p_acc):.3g} m/s^2"
-                )
+                end = f"; end effector along ({d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f})"
         at = where or "q = [" + ", ".join(f"{v:.4g}" for v in q) + "]"
-        action = format_quantity(eq.u, robot.actuator_units)
         message = (
-            f"{robot.name} at {at}: no action holds the robot at rest: the least-squares action "
-            f"{action} leaves an acceleration of {eq.residual:.3g} {' | '.join(units)} "
-            f"(tolerance {eq.tolerance:.2g}: EQUILIBRIUM_TOL {EQUILIBRIUM_TOL:g} of the free "
-            f"fall); gravity drives the motion ({joints}){end}, which neither the actuators nor "
-            "the loop closures can resist (a forward singularity with gravity along its "
-            "singular motion?). Hold another pose, or actuate another joint"
+            f"{robot.name} at {at}: no action holds it at rest: the best action leaves "
+            f"{eq.residual:.3g} {' | '.join(units)} (tolerance {eq.tolerance:.2g}) as gravity "
+            f"drives {joints}{end}, unresisted by actuators and closures. "
+            "Try another pose or actuator"
         )
         return EquilibriumError(message, eq, eq.residual, eq.tolerance, motion)
 

@@ -195,9 +195,8 @@ def tangent_linearization(
 def _raise_not_stabilizable(report: Stabilizability, where: str, hint: str = "") -> None:
     modes = ", ".join(f"{m.real:+.4g}{m.imag:+.4g}j" for m in report.uncontrollable)
     raise NotStabilizableError(
-        f"{where}: the linearisation is not stabilizable: the mode(s) {modes} are unstable or "
-        f"marginal and the actuators cannot reach them (PBH test, relative tolerance "
-        f"{PBH_TOL:g}){hint}",
+        f"{where}: the linearisation is not stabilizable: mode(s) {modes} unstable or "
+        f"marginal and out of the actuators' reach (PBH, tolerance {PBH_TOL:g}){hint}",
         modes=report.uncontrollable,
     )
 
@@ -213,14 +212,11 @@ def _stabilizability_hint(robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray) 
     """
     dyn = dynamics_of(robot)
     eq = dyn.equilibrium(x0[: robot.nq], check=False)
-    passive = ", ".join(robot.passive_names)
-    elsewhere = (
-        "another pose (away from this configuration), or an actuator on another joint"
-        + (f" (passive now: {passive})" if passive else "")
-        + ", would"
-    )
+    names = robot.passive_names
+    passive = ", ".join(names[:4]) + (", ..." if len(names) > 4 else "")
+    elsewhere = "hold another pose or actuate another joint" + (f" ({passive})" if passive else "")
     if eq.unique:
-        return ". The holding action here is unique, so no preload can change this; " + elsewhere
+        return ". The holding action is unique, so no preload helps: " + elsewhere
     unit = unit_label(robot.actuator_units)
     current = np.round(eq.family.T @ (u0 - eq.u_min), 3).tolist()
     try:
@@ -243,20 +239,16 @@ def _stabilizability_hint(robot: ParallelRobot, x0: np.ndarray, u0: np.ndarray) 
         report = stabilizability(a, b)
         if report.stabilizable:
             found.append((report.margin, s))
-    tried = f"{len(members)} preloads up to {scale:.3g} {unit} tested"
     if not found:
         return (
-            f". The holding action here is a {k}-parameter family (this one has preload "
-            f"{current} {unit}), but no member of it makes the mode controllable ({tried}, PBH): "
-            "no preload can help; " + elsewhere
+            f". No preload helps ({len(members)} tried on the {k}-parameter holding family, up "
+            f"to {scale:.3g} {unit}): " + elsewhere
         )
     margin, s_best = max(found, key=lambda item: item[0])
     return (
-        f". The holding action here is a {k}-parameter family and this member (preload "
-        f"{current} {unit}) leaves the mode uncontrollable; others do not, e.g. preload "
-        f"{np.round(s_best, 3).tolist()} {unit} (PBH margin {margin:.2g}; {tried}): use "
-        "parallel_lqr.holding_equilibrium(robot, pose, preload=...), or the pose's preload "
-        "key, or leave both out for the robust default"
+        f". Preload {current} {unit} leaves it so, {np.round(s_best, 3).tolist()} {unit} does "
+        f"not (PBH {margin:.2g}): holding_equilibrium(robot, pose, preload=...) or the pose's "
+        "preload"
     )
 
 

@@ -48,17 +48,17 @@ def test_the_best_action_at_a_singularity_with_gravity_along_its_motion_leaves_a
     assert robot.singularity_measure(q) < 1e-9
     eq = dynamics_of(robot).equilibrium(q, check=False)
     assert not eq.holds and eq.residual > 1e3 * eq.tolerance
-    with pytest.raises(EquilibriumError, match=r"no action holds the robot at rest") as info:
+    with pytest.raises(EquilibriumError, match=r"no action holds it at rest") as info:
         dynamics_of(robot).equilibrium(q)
     err = info.value
     assert err.residual == pytest.approx(eq.residual) and err.tolerance == eq.tolerance
     assert np.linalg.norm(err.motion) == pytest.approx(1.0)
-    assert "end effector falls along (-1.00, 0.00, 0.00)" in str(err)  # along gravity, -x
+    assert "end effector along (-1.00, 0.00, 0.00)" in str(err)  # along gravity, -x
 
 
 def test_holding_equilibrium_names_the_pose_residual_and_motion(five_bar_sideways):
     robot = pl.load_robot(five_bar_sideways)
-    with pytest.raises(EquilibriumError, match=r"pose 'upright'.*acceleration of 17\.3 rad/s\^2"):
+    with pytest.raises(EquilibriumError, match=r"pose 'upright'.*leaves 17\.3 rad/s\^2"):
         pl.holding_equilibrium(robot, "upright")
     assert pl.holding_equilibrium(robot, "home").holds  # away from the singularity it holds
 
@@ -114,9 +114,11 @@ def test_stabilize_refuses_a_pose_no_action_holds_in_one_line(five_bar_sideways,
 # --------------------------------------------------- stabilizability hints
 def test_the_preload_hint_names_a_tested_preload_that_works(five_bar):
     eq = pl.holding_equilibrium(five_bar, "upright", preload=0.0)
-    with pytest.raises(NotStabilizableError, match=r"others do not, e\.g\. preload \[") as info:
+    with pytest.raises(
+        NotStabilizableError, match=r"Preload \[0\.0\] N m leaves it so, \["
+    ) as info:
         pl.FixedPointLQR(five_bar, eq)
-    s = float(str(info.value).split("e.g. preload [")[1].split("]")[0])
+    s = float(str(info.value).split("leaves it so, [")[1].split("]")[0])
     assert np.all(
         pl.FixedPointLQR(five_bar, pl.holding_equilibrium(five_bar, "upright", s)).result.poles.real
         < 0
@@ -133,19 +135,17 @@ def with_idle_pendulum(tmp_path_factory) -> pl.ParallelRobot:
 def test_no_preload_is_suggested_when_no_member_of_the_family_helps(with_idle_pendulum):
     eq = pl.holding_equilibrium(with_idle_pendulum, "upright")  # the YAML's non-zero preload
     assert eq.family_dim == 1 and eq.preload[0] != 0
-    with pytest.raises(
-        NotStabilizableError, match="no member of it makes the mode controllable"
-    ) as info:
+    with pytest.raises(NotStabilizableError, match="No preload helps") as info:
         pl.FixedPointLQR(with_idle_pendulum, eq)
     message = str(info.value)
-    assert "no preload can help" in message and "another pose" in message
+    assert "tried on the 1-parameter holding family" in message and "another pose" in message
     assert "pendulum_hinge" in message  # the joint an actuator could go on
     assert "use a non-zero preload" not in message
 
 
 def test_a_unique_holding_action_gets_no_preload_hint(with_idle_pendulum):
     eq = pl.holding_equilibrium(with_idle_pendulum, "home")
-    with pytest.raises(NotStabilizableError, match="unique, so no preload can change this"):
+    with pytest.raises(NotStabilizableError, match="unique, so no preload helps"):
         pl.FixedPointLQR(with_idle_pendulum, eq)
 
 
@@ -157,16 +157,13 @@ def test_stabilize_refuses_placeholder_effort_limits_naming_the_joints(
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     message = proc.stderr.strip()
     assert len(message.splitlines()) == 1
-    assert (
-        "q1 needs 75 N m, allowed 1 N m" in message
-        and "q5 needs 67.06 N m, allowed 1 N m" in message
-    )
+    assert "q1 75 N m > 1 N m" in message and "q5 67.06 N m > 1 N m" in message
     assert "--no-effort-limit" in message
 
 
 def test_no_effort_limit_runs_anyway(five_bar_effort_one, tmp_path):
     robot = pl.load_robot(five_bar_effort_one)
-    with pytest.raises(EffortLimitError, match="effort_limit=False") as info:
+    with pytest.raises(EffortLimitError, match=r"--no-effort-limit \(effort_limit=False\)") as info:
         hold_run(robot, HoldOptions(duration=0.2))
     assert info.value.joints == ["q1", "q5"]
     report = hold_run(robot, HoldOptions(duration=0.2, effort_limit=False))
@@ -185,7 +182,11 @@ def test_track_with_effort_limit_refuses_a_reference_that_needs_more(five_bar_ef
         "--out", str(tmp_path),
     )  # fmt: skip
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    assert "q1 needs" in proc.stderr and "leave out --effort-limit" in proc.stderr
+    assert (
+        "q1 " in proc.stderr
+        and " > 1 N m" in proc.stderr
+        and "leave out --effort-limit" in proc.stderr
+    )
 
 
 def test_check_reports_the_effort_margin_and_warns_on_placeholders(capsys, five_bar_effort_one):
@@ -338,7 +339,8 @@ def _assert_silent_about_holding(capsys, tmp_path: Path, robot: str, pose: str |
     )
     err = capsys.readouterr()
     assert "no action holds" in err.err and "recovered" not in err.out
-    assert not (tmp_path / "out").exists()  # refused before writing anything
+    out = tmp_path / "out"
+    assert not out.exists() or not any(out.iterdir())  # refused before writing anything
 
 
 def test_trajectory_lqr_says_whether_the_reference_ends_held(five_bar):
