@@ -196,7 +196,7 @@ def _raise_not_stabilizable(report: Stabilizability, where: str, hint: str = "")
     modes = ", ".join(f"{m.real:+.4g}{m.imag:+.4g}j" for m in report.uncontrollable)
     raise NotStabilizableError(
         f"{where}: the linearisation is not stabilizable: mode(s) {modes} unstable or "
-        f"marginal and out of the actuators' reach (PBH, tolerance {PBH_TOL:g}){hint}",
+        f"marginal and the actuators cannot reach them (PBH, tolerance {PBH_TOL:g}){hint}",
         modes=report.uncontrollable,
     )
 
