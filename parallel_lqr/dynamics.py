@@ -52,8 +52,8 @@ EQUILIBRIUM_TOL = 1e-6
 holding action leaves an acceleration ||g(x, u)|| of at most EQUILIBRIUM_TOL times
 max(1, ||g(x, 0)||), the free-fall acceleration of the unactuated robot at rest
 (norm over the joint accelerations, rad/s^2 and m/s^2).  Where some action holds,
-the least-squares residual is at rounding level (about 1e-14 on the shipped
-robots); where none does it is of the order of the free fall itself."""
+the least-squares residual is at rounding level (at most 1.1e-12 on the shipped
+poses); where none does it is of the order of the free fall itself."""
 
 External = Mapping[str | int, np.ndarray] | None
 """External wrenches: frame name or id -> world-axis force (3) or wrench (6) at
