@@ -351,3 +351,14 @@ def test_trajectory_lqr_says_whether_the_reference_ends_held(five_bar):
     assert pl.TrajectoryLQR(five_bar, held).result.final_holds is True
     dropped = pl.Trajectory(times, states, np.tile(eq.u + 5.0, (times.size, 1)))
     assert pl.TrajectoryLQR(five_bar, dropped).result.final_holds is False
+
+
+def test_tracking_figures_label_the_two_rpr_axes_in_rad_and_m():
+    from parallel_lqr.plotting import plot_tracking
+
+    robot = pl.load_robot(TWO_RPR)
+    eq = pl.holding_equilibrium(robot, "home")
+    res = pl.simulate(robot, pl.FixedPointLQR(robot, eq), eq.x, 0.05)
+    fig = plot_tracking({"LQR": res}, res.times, res.states)
+    assert fig.axes[0].get_ylabel() == "joint position [rad | m]"
+    assert "p2 [m]" in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
