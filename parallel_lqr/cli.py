@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import signal
 import sys
 import threading
@@ -32,6 +33,7 @@ from parallel_lqr.files import (
     write_file,
 )
 from parallel_lqr.joints import format_quantity, unit_label
+from parallel_lqr.version import __version__
 
 MAX_MESSAGE = 300
 """Longest error line printed [characters]."""
@@ -140,7 +142,9 @@ def _parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="parallel-lqr",
         description="Singularity-robust LQR control of parallel robots.",
+        epilog="example: parallel-lqr check five_bar (and 'parallel-lqr COMMAND --help')",
     )
+    parser.add_argument("--version", action="version", version=f"parallel-lqr {__version__}")
     sub = parser.add_subparsers(title="commands")
     p = sub.add_parser("robots", help="list the shipped robots (usable by name in every command)")
     p.add_argument("--json", action="store_true", help="print one JSON list")
@@ -194,7 +198,11 @@ def _parser() -> argparse.ArgumentParser:
         "pushes at the end effector; defaults reproduce the paper's case B on the five-bar.",
     )
     p.add_argument("robot", help=_ROBOT_HELP)
-    p.add_argument("--trajectory", help="reference (.npz or .csv); default: the robot's throw.npz")
+    p.add_argument(
+        "--trajectory",
+        metavar="FILE",
+        help="reference (.npz or .csv); default: throw.npz or plan.npz beside the robot's YAML",
+    )
     p.add_argument("--controller", choices=["lqr", "ct", "both"], default="both")
     p.add_argument("--seed", type=types.seed, default=0, help="seed of the push magnitudes (0)")
     p.add_argument("--disturbance-max", type=types.force, default=10.0, help="|push| <= F N (10)")
@@ -220,11 +228,57 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "plan",
         help="plan a dynamically feasible reference (single shooting on the forward dynamics)",
+        description="Plan a motion from rest at one pose to rest at another (--to) or with the "
+        "end effector at a point (--end-effector), crossing the forward-singularity locus "
+        "--cross times; or a named task (--task throw, the five-bar's Fig. 6 throw). The "
+        "reference is integrated forward, so it is feasible across singularities. Exit 2, "
+        "with the reason, when no plan meets the goal (the best one found is still written).",
+        epilog="example: parallel-lqr plan four_bar --from home --to upright --duration 1 "
+        "--out four_bar_plan.npz",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("robot", help=_ROBOT_HELP)
-    p.add_argument("--task", choices=sorted(_TASKS), default="throw", help="task to plan (throw)")
+    p.add_argument(
+        "--task",
+        choices=sorted(_TASKS),
+        help="a named task instead of --to/--end-effector (the default without them: throw)",
+    )
+    p.add_argument("--from", dest="start", metavar="POSE", help="start pose (default: the first)")
+    target = p.add_mutually_exclusive_group()
+    target.add_argument("--to", metavar="POSE", help="target pose, reached at rest")
+    target.add_argument(
+        "--end-effector",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="target end-effector position [m], reached at rest",
+    )
+    p.add_argument(
+        "--duration", type=types.duration, default=1.0, metavar="S", help="motion length [s]"
+    )
+    p.add_argument(
+        "--cross",
+        type=types.count(0, 8),
+        metavar="N",
+        help="forward-singularity crossings (default: the fewest the two modes allow)",
+    )
+    p.add_argument(
+        "--effort-limit",
+        type=types.bounded(0.0, 1e9, open_low=True, unit="N m or N"),
+        metavar="U",
+        help="actuator bound |u| <= U [N m or N] (default: the URDF effort limits)",
+    )
+    p.add_argument(
+        "--iterations",
+        type=types.count(1, 1000),
+        default=30,
+        metavar="N",
+        help="optimiser iterations per stage",
+    )
     p.add_argument("--seed", type=types.seed, default=0, help="seed of the initial perturbation")
-    p.add_argument("--out", required=True, help="trajectory file to write (.npz or .csv)")
+    p.add_argument(
+        "--out", required=True, metavar="FILE", help="trajectory to write (.npz or .csv)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_plan)
 
@@ -579,7 +633,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
     )
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     if args.trials:
-        path = args.trajectory or str(robot.description.path.parent / "throw.npz")
+        path = args.trajectory or str(_default_reference(robot))
         return _campaign(args, "track", options, controllers, Path(args.out), path, "track.json")
     summary = track_comparison(
         robot,
@@ -599,11 +653,16 @@ def _cmd_track(args: argparse.Namespace) -> int:
                 f"{name}: tracked={rep['tracked']} max error "
                 f"{_by_unit(rep['max_error_by_unit'], 3)}, final "
                 f"{_by_unit(rep['final_error_by_unit'], 2)}, "
-                f"max action {_by_unit(rep['max_action_by_unit'], 4)}, "
-                f"diverged at {rep['diverged_at']}"
+                f"max action {_by_unit(rep['max_action_by_unit'], 4)}"
+                + (
+                    ""
+                    if rep["diverged_at"] is None
+                    else f", diverged at {rep['diverged_at']:.3f} s"
+                )
             )
             _limit_lines(name, rep["joint_limits"], rep["units"])
-        print(f"singularity crossings at {summary[controllers[0]]['singularity_crossings']} s")
+        crossings = summary[controllers[0]]["singularity_crossings"]
+        print(f"singularity crossings at {', '.join(f'{t:.3f}' for t in crossings) or 'none'} s")
         print(f"wrote {args.out}/")
     return 0
 
@@ -676,57 +735,86 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from parallel_lqr import planning
-    from parallel_lqr.errors import TrajectoryError
+    from parallel_lqr.errors import PlanningError, TrajectoryError
     from parallel_lqr.robot import load_robot
 
     robot = load_robot(args.robot)
     if Path(args.out).suffix not in (".npz", ".csv"):
         raise TrajectoryError(f"--out {short(args.out)}: expected a .npz or .csv file name")
     check_output(args.out, "trajectory (--out)")
-    problem = getattr(planning, _TASKS[args.task])(robot, seed=args.seed)
+    if args.task or not (args.to or args.end_effector):
+        if args.to or args.end_effector:
+            raise TrajectoryError(f"--task {args.task} takes no --to or --end-effector")
+        if args.start or args.cross is not None:
+            raise TrajectoryError("plan: --from and --cross need --to POSE or --end-effector X Y Z")
+        task = args.task or "throw"  # the default task, as before --to existed
+        try:
+            problem = getattr(planning, _TASKS[task])(robot, seed=args.seed)
+        except TrajectoryError as exc:
+            if args.task:
+                raise
+            raise TrajectoryError(
+                f"{exc}; for a motion of this robot give --to POSE or --end-effector X Y Z"
+            ) from None
+        if args.effort_limit is not None:
+            problem = dataclasses.replace(
+                problem, bound=planning.actuator_bound(robot, args.effort_limit)
+            )
+    else:
+        problem = planning.point_to_point_task(
+            robot,
+            robot.pose(args.start),
+            None if args.to is None else robot.pose(args.to),
+            end_effector=args.end_effector,
+            duration=args.duration,
+            crossings=args.cross,
+            bound=args.effort_limit,
+            seed=args.seed,
+            max_iterations=args.iterations,
+        )
+        task = "point_to_point"
     plan = problem.solve(robot, progress=not args.json)
-    path = plan.trajectory.save(args.out)
-    final = plan.trajectory.states[-1]
-    position, velocity = planning.frame_motion(robot, robot.end_effector, final)
-    summary = {
-        "task": args.task,
-        "success": bool(plan.success),
-        "file": str(path),
-        "duration": plan.trajectory.duration,
-        "singularity_crossings": [float(t) for t in plan.crossings],
-        "end_effector_final_position": np.asarray(position).tolist(),
-        "end_effector_final_speed": float(np.linalg.norm(velocity)),
-        "max_action": float(np.abs(plan.trajectory.actions).max()),
-        "goal_residuals": np.asarray(plan.goal_residuals).tolist(),
-        "wall_time": float(plan.wall_time),
-        "message": plan.message,
-    }
+    summary = planning.plan_summary(robot, plan, problem)
+    summary["task"] = task
+    failure = planning.plan_failure(plan, problem)
+    path = plan.trajectory.save(args.out) if plan.trajectory.states.size else None
+    summary["file"] = None if path is None else str(path)
     if args.json:
         print(json_text(summary))
     else:
+        crossings = ", ".join(f"{t:.3f}" for t in summary["singularity_crossings"]) or "none"
         print(
-            f"{args.task}: success={summary['success']}, crossings at "
-            f"{[round(t, 4) for t in summary['singularity_crossings']]} s, final speed "
-            f"{summary['end_effector_final_speed']:.3g} m/s, max |u| {summary['max_action']:.4g} "
-            f"N m; wrote {path}"
+            f"{task}: {'goal met' if plan.success else 'goal missed'} in "
+            f"{summary['duration']:g} s, crossings at {crossings} s, max |u| "
+            f"{summary['max_action']:.4g}, worst goal residual "
+            f"{summary['worst_goal_residual']:.3g} (<= 1 meets it); wrote {path}"
         )
-    return 0 if plan.success else 1
+    if failure is not None:
+        raise PlanningError(f"{failure}; the best plan found is in {path}", "goal missed", plan)
+    return 0
+
+
+def _default_reference(robot: Any) -> Any:
+    """The reference shipped beside a robot's YAML: ``throw.npz``, else ``plan.npz``."""
+    from parallel_lqr.errors import TrajectoryError
+
+    folder = robot.description.path.parent
+    for name in ("throw.npz", "plan.npz"):
+        if (folder / name).is_file():
+            return folder / name
+    raise TrajectoryError(
+        f"no --trajectory given and {folder} has no throw.npz or plan.npz; make one with "
+        f"'parallel-lqr plan {robot.name} --to POSE --out {folder / 'plan.npz'}'"
+    )
 
 
 def _reference(robot: Any, path: str | None) -> Any:
     from pathlib import Path
 
-    from parallel_lqr.errors import TrajectoryError
     from parallel_lqr.trajectory import Trajectory
 
     if path is None:
-        default = robot.description.path.parent / "throw.npz"
-        if not default.is_file():
-            raise TrajectoryError(
-                f"no --trajectory given and {default} does not exist; make one with "
-                "'parallel-lqr plan'"
-            )
-        path = str(default)
+        path = str(_default_reference(robot))
     reference = Trajectory.load(Path(path), nx=robot.nx, nu=robot.nu)
     return reference.on_manifold(robot, str(path))
 

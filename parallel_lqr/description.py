@@ -187,6 +187,13 @@ def load_description(path: str | Path) -> RobotDescription:
         unknown or of the wrong type, or when no shipped robot has that name.
     """
     path = robot_path(path)
+    if Path(path).suffix.lower() == ".urdf":
+        raise RobotDescriptionError(
+            path,
+            None,
+            "this is a URDF; pass the robot description YAML that names it (its 'urdf' key), "
+            "which adds the loop closures, actuators and poses",
+        )
     try:
         text = read_text(path, "file", MAX_TEXT_BYTES)
     except FileError as exc:

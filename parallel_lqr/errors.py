@@ -7,6 +7,8 @@ so a caller can catch the whole family at once; most also derive from
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -182,3 +184,20 @@ class ExportError(ParallelLQRError, RuntimeError):
 
 class MujocoError(ParallelLQRError, ValueError):
     """A robot cannot be taken into MuJoCo as asked (missing extra, unsupported feature)."""
+
+
+class PlanningError(TrajectoryError):
+    """No plan meets the goal, and why: ``reason`` is one of ``"unreachable"``,
+    ``"limits"``, ``"no crossing possible"`` or ``"goal missed"``; ``result`` keeps
+    the best plan found (a :class:`~parallel_lqr.planning.PlanResult`) when there is one."""
+
+    def __init__(self, message: str, reason: str, result: Any = None) -> None:
+        self.reason = reason
+        self.result = result
+        super().__init__(message)
+
+
+def did_you_mean(name: object, choices: Iterable[str]) -> str:
+    """' (did you mean 'x'?)' for the closest of ``choices`` to a misspelled name, else ''."""
+    close = difflib.get_close_matches(str(name), list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import yaml
 
-from parallel_lqr.errors import RobotDescriptionError
+from parallel_lqr.errors import RobotDescriptionError, did_you_mean
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -61,7 +61,8 @@ def robot_path(robot: str | Path) -> Path:
     raise RobotDescriptionError(
         path,
         None,
-        f"no such file, and no shipped robot has that name; shipped robots are: {names}",
+        f"no such file, and no shipped robot has that name{did_you_mean(robot, shipped)}; "
+        f"shipped robots are: {names}",
     )
 
 

@@ -48,7 +48,12 @@ from parallel_lqr.description import (
     RobotDescription,
     load_description,
 )
-from parallel_lqr.errors import AssemblyError, DynamicsError, RobotDescriptionError
+from parallel_lqr.errors import (
+    AssemblyError,
+    DynamicsError,
+    RobotDescriptionError,
+    did_you_mean,
+)
 from parallel_lqr.joints import (
     UNITS,
     joint_kind,
@@ -747,7 +752,8 @@ class ParallelRobot:
         for joint, value in (values or {}).items():
             if joint not in self.joint_names:
                 raise DynamicsError(
-                    f"unknown joint {joint!r}; joints are: {', '.join(self.joint_names)}"
+                    f"unknown joint {joint!r}{did_you_mean(joint, self.joint_names)}; "
+                    f"joints are: {', '.join(self.joint_names)}"
                 )
             model_joint = self.model.joints[self.model.getJointId(joint)]
             iq = model_joint.idx_q
@@ -778,7 +784,7 @@ class ParallelRobot:
             raise RobotDescriptionError(
                 self.description.path,
                 "poses",
-                f"no pose named {name!r}; poses are: "
+                f"no pose named {name!r}{did_you_mean(name, self.pose_names)}; poses are: "
                 f"{', '.join(self.pose_names) or f'(none: {ASSEMBLED_POSE!r} is found from zero)'}",
             )
         if name not in self._poses:
@@ -795,7 +801,8 @@ class ParallelRobot:
                     raise RobotDescriptionError(
                         self.description.path,
                         f"poses.{name}.{joint}",
-                        f"unknown joint{hint}; joints are: {', '.join(self.joint_names)}",
+                        f"unknown joint{hint or did_you_mean(joint, self.joint_names)}; "
+                        f"joints are: {', '.join(self.joint_names)}",
                     )
                 nq = self.model.joints[self.model.getJointId(joint)].nq
                 problem = _value_problem(nq, values[joint])

@@ -26,11 +26,22 @@ Modules, in the order they build on each other:
   :class:`PlanResult`, :class:`ShootingProblem`.
 * :mod:`~parallel_lqr.planning.tasks`: :func:`throw_task`, the five-bar
   weight throw.
+* :mod:`~parallel_lqr.planning.point_to_point`: :func:`point_to_point_task`,
+  rest to rest between two poses (or to an end-effector point) for any robot,
+  with N forward-singularity crossings; :func:`plan_summary`, :func:`plan_failure`.
 """
 
 from parallel_lqr.planning.crossings import singularity_crossings
 from parallel_lqr.planning.goals import FrameGoal, Goal, GoalTerm, JointRange, ModeVisit
 from parallel_lqr.planning.kinematics import frame_motion, lowest_configuration
+from parallel_lqr.planning.point_to_point import (
+    ConfigurationGoal,
+    RestGoal,
+    end_effector_configuration,
+    plan_failure,
+    plan_summary,
+    point_to_point_task,
+)
 from parallel_lqr.planning.rollout import (
     GRID_TOL,
     Rollout,
@@ -38,7 +49,12 @@ from parallel_lqr.planning.rollout import (
     integrate,
     integrate_with_sensitivities,
 )
-from parallel_lqr.planning.shooting import PlanResult, ShootingProblem, plan_shooting
+from parallel_lqr.planning.shooting import (
+    PlanResult,
+    ShootingProblem,
+    actuator_bound,
+    plan_shooting,
+)
 from parallel_lqr.planning.tasks import (
     THROW_BEND,
     THROW_BEND_MARGIN,
@@ -53,20 +69,27 @@ __all__ = [
     "THROW_BEND_MARGIN",
     "THROW_DURATION",
     "THROW_SPREAD",
+    "ConfigurationGoal",
     "FrameGoal",
     "Goal",
     "GoalTerm",
     "JointRange",
     "ModeVisit",
     "PlanResult",
+    "RestGoal",
     "Rollout",
     "ShootingProblem",
     "TorqueProfile",
+    "actuator_bound",
+    "end_effector_configuration",
     "frame_motion",
     "integrate",
     "integrate_with_sensitivities",
     "lowest_configuration",
+    "plan_failure",
     "plan_shooting",
+    "plan_summary",
+    "point_to_point_task",
     "singularity_crossings",
     "throw_task",
 ]
