@@ -739,18 +739,39 @@ def track_run(
 
 
 def write_track_figure(
-    reports: Sequence[TrackReport], out: str | Path, stem: str = "track"
+    reports: Sequence[TrackReport],
+    out: str | Path,
+    stem: str = "track",
+    robot: ParallelRobot | None = None,
 ) -> list[Path]:
     """The Fig. 7-style comparison of the controllers' runs of one reference (.png, .svg)."""
-    from parallel_lqr.plotting import plot_tracking, save_figure
+    from parallel_lqr.plotting import plot_case_b, save_figure
 
     reference = reports[0].reference
-    results = {
-        f"{r.controller.upper()} ({'tracked' if r.tracked else 'lost'})": r.result for r in reports
-    }
+    results, errors = {}, {}
+    for r in reports:
+        if r.tracked:
+            label = f"{r.controller.upper()} (tracked)"
+        elif r.result.diverged_at is not None:
+            label = f"{r.controller.upper()} (lost, diverged at {r.result.diverged_at:.3f} s)"
+        else:
+            label = f"{r.controller.upper()} (lost)"
+        results[label] = r.result
+        errors[label] = _run_errors(r, robot)
     crossings = list(reports[0].singularity_crossings)
-    fig = plot_tracking(results, reference.times, reference.states, crossings)
+    limit = None if robot is None else robot.effort_limits()
+    fig = plot_case_b(results, reference.times, reference.states, errors, crossings, limit)
     return save_figure(fig, Path(out) / stem)
+
+
+def _run_errors(report: TrackReport, robot: ParallelRobot | None) -> np.ndarray:
+    """The largest joint error at each recorded time of a case-B run [rad or m]."""
+    res, reference = report.result, report.reference
+    refs = np.array([reference.at(t)[0] for t in res.times])
+    if robot is not None:
+        return joint_errors(robot, res.states, refs)
+    nq = len(reference.joint_names)
+    return np.abs(res.states[:, :nq] - refs[:, :nq]).max(axis=1)
 
 
 def track_comparison(
@@ -786,7 +807,7 @@ def track_comparison(
         run = replace(options, controller=name)
         reports.append(track_run(robot, reference, run, folder, html=page, progress=progress))
     summary: dict[str, Any] = {r.controller: r.to_dict() for r in reports}
-    summary["figures"] = [str(f) for f in write_track_figure(reports, folder)]
+    summary["figures"] = [str(f) for f in write_track_figure(reports, folder, robot=robot)]
     write_file(folder / "track.json", json_text(summary, indent=2), "summary")
     return summary
 

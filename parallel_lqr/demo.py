@@ -76,7 +76,10 @@ def table(summary: dict[str, Any]) -> str:
             result = "tracked" if rep["tracked"] else "lost"
             if rep["diverged_at"] is not None:
                 result += f" (diverged at {rep['diverged_at']:.3f} s)"
-            rows.append(("B", name.upper(), result, f"{rep['max_error']:.3g}", _torque(rep)))
+            error = f"{rep['max_error']:.3g}"
+            if rep["diverged_at"] is not None:
+                error += " until it diverged"
+            rows.append(("B", name.upper(), result, error, _torque(rep)))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))

@@ -173,3 +173,110 @@ def plot_recovery_map(
     fig.colorbar(image, ax=ax, label="recovery rate")
     fig.tight_layout()
     return fig
+
+
+def joint_colors(n: int) -> list:
+    """One colour per joint, the same in every panel and figure (matplotlib's tab10/tab20)."""
+    plt = _pyplot()
+    cmap = plt.get_cmap("tab10" if n <= 10 else "tab20")
+    return [cmap(i % cmap.N) for i in range(n)]
+
+
+def plot_case_b(
+    results: dict[str, SimulationResult],
+    reference_times: np.ndarray,
+    reference_states: np.ndarray,
+    errors: dict[str, np.ndarray],
+    crossings: Sequence[float] = (),
+    effort_limit: np.ndarray | None = None,
+) -> Figure:
+    """Case B in the style of the paper's Fig. 7, with the tracking error and the torques.
+
+    One panel of joint positions (solid) against the reference (dashed) per
+    controller; then, for all controllers on shared log axes, the tracking
+    error max_i |q_i - q_ref,i| and the largest actuator effort max_j |u_j|,
+    so that computed torque's blow-up at a forward singularity shows.  Black
+    lines mark the reference's singularity crossings, grey bands the pushes,
+    red dotted lines where a run diverged; all of them are in the legends.
+
+    Parameters
+    ----------
+    results:
+        Label -> simulation record of each controller.
+    reference_times, reference_states:
+        The reference [s], (N, nx).
+    errors:
+        Label -> largest joint error at each of the record's times [rad or m].
+    crossings:
+        Singularity crossings of the reference [s].
+    effort_limit:
+        The actuators' effort limits [N m or N], drawn on the effort panel.
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    plt = _pyplot()
+    n = len(results)
+    fig, axes = plt.subplots(
+        n + 2,
+        1,
+        figsize=(9, 2.9 * (n + 2)),
+        sharex=True,
+        squeeze=False,
+        gridspec_kw={"height_ratios": [1.2] * n + [1.0, 1.0]},
+    )
+    axes = axes[:, 0]
+    first = next(iter(results.values()))
+    colors = joint_colors(len(first.joint_names))
+    styles = ["-", "-.", ":", "--"]
+    controller_colors = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
+
+    def marks(ax, res: SimulationResult) -> None:
+        shade_disturbances(ax, res.disturbances)
+        for t in crossings:
+            ax.axvline(t, color="k", lw=1.2)
+        if res.diverged_at is not None:
+            ax.axvline(res.diverged_at, color="r", lw=1.2, ls=":")
+
+    keys = [
+        Line2D([], [], color="0.3", ls="--", lw=1, label="reference"),
+        Line2D([], [], color="k", lw=1.2, label="singularity crossing"),
+        Patch(color="0.85", label="push"),
+    ]
+    diverged = any(r.diverged_at is not None for r in results.values())
+    if diverged:
+        keys.append(Line2D([], [], color="r", lw=1.2, ls=":", label="diverged"))
+    for ax, (label, res) in zip(axes[:n], results.items(), strict=True):
+        marks(ax, res)
+        lines = []
+        for i, name in enumerate(res.joint_names):
+            (line,) = ax.plot(res.times, res.states[:, i], lw=1.3, color=colors[i], label=name)
+            ax.plot(reference_times, reference_states[:, i], "--", color=colors[i], lw=1)
+            lines.append(line)
+        ax.set_ylabel("joint position [rad]")
+        ax.set_title(label)
+        ax.grid(alpha=0.3)
+        ax.legend(handles=lines + keys, loc="upper left", ncol=4, fontsize=7)
+    ax_err, ax_u = axes[n], axes[n + 1]
+    for k, (label, res) in enumerate(results.items()):
+        color, style = controller_colors[k % 4], styles[k % 4]
+        marks(ax_err, res)
+        marks(ax_u, res)
+        err = np.maximum(np.asarray(errors[label], dtype=float), 1e-9)
+        ax_err.semilogy(res.times[: err.size], err, color=color, ls=style, lw=1.2, label=label)
+        effort = np.maximum(np.abs(res.commanded).max(axis=1), 1e-12)
+        ax_u.semilogy(res.times[: effort.size], effort, color=color, ls=style, lw=1.2, label=label)
+    if effort_limit is not None and np.all(np.isfinite(effort_limit)):
+        ax_u.axhline(float(np.min(effort_limit)), color="0.4", lw=1, ls="--")
+        keys_u = [Line2D([], [], color="0.4", lw=1, ls="--", label="effort limit")]
+    else:
+        keys_u = []
+    ax_err.set_ylabel("tracking error\nmax |q - q_ref| [rad]")
+    ax_u.set_ylabel("requested effort\nmax |u| [N m]")
+    for ax, extra in ((ax_err, []), (ax_u, keys_u)):
+        handles, _ = ax.get_legend_handles_labels()
+        ax.legend(handles=handles + extra + keys[1:], loc="upper left", ncol=3, fontsize=7)
+        ax.grid(alpha=0.3, which="both")
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
