@@ -360,6 +360,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="parallel-lqr-demo", help="output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_demo)
+    for name, command in sub.choices.items():
+        if not command.epilog and name in _EXAMPLES:
+            command.epilog = f"example: {_EXAMPLES[name]}"
+        command.description = command.description or _help_of(sub, name)
     return parser
 
 
@@ -383,6 +387,28 @@ def _limit_lines(name: str, events: list[dict[str, Any]], units: dict[str, Any])
             f"{name}: joint {e['joint']} left its limits [{e['lower']:g}, {e['upper']:g}] {unit} "
             f"at t = {e['time']:.4g} s ({e['value']:.4g} {unit})"
         )
+
+
+_EXAMPLES = {
+    "robots": "parallel-lqr robots --json",
+    "check": "parallel-lqr check five_bar --pose upright",
+    "stabilize": "parallel-lqr stabilize five_bar --pose upright --duration 5 --controller both",
+    "track": "parallel-lqr track five_bar --controller both --out case_b",
+    "plan": "parallel-lqr plan four_bar --to upright --out plan.npz",
+    "singularities": "parallel-lqr singularities rrr_3 --json",
+    "export": "parallel-lqr export five_bar --pose upright --c law/",
+    "view": "parallel-lqr view five_bar --pose upright --html five_bar.html",
+    "bench": "parallel-lqr bench --quick",
+    "demo": "parallel-lqr demo --out demo",
+}
+"""One example per command, shown at the end of its --help."""
+
+
+def _help_of(sub: Any, name: str) -> str | None:
+    for action in sub._choices_actions:
+        if action.dest == name:
+            return action.help[0].upper() + action.help[1:] + "."
+    return None
 
 
 def _cmd_robots(args: argparse.Namespace) -> int:

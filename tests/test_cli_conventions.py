@@ -47,3 +47,12 @@ def test_passing_the_urdf_says_to_pass_the_yaml(capsys):
     err = capsys.readouterr().err
     assert "this is a URDF; pass the robot description YAML" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_every_command_help_has_a_description_and_an_example(capsys):
+    from parallel_lqr.cli import _parser
+
+    sub = next(a for a in _parser()._actions if a.dest == "==SUPPRESS==" or a.choices)
+    for name, command in sub.choices.items():
+        assert command.description, f"{name} has no description"
+        assert command.epilog and "example: parallel-lqr" in command.epilog, name
