@@ -246,14 +246,18 @@ def plot_case_b(
     diverged = any(r.diverged_at is not None for r in results.values())
     if diverged:
         keys.append(Line2D([], [], color="r", lw=1.2, ls=":", label="diverged"))
+    q_units = _units_of(first, len(first.joint_names), "joint_units", "rad")
+    u_units = _units_of(first, len(first.actuated_names), "actuator_units", "N m")
+    mixed = len(set(q_units)) > 1
     for ax, (label, res) in zip(axes[:n], results.items(), strict=True):
         marks(ax, res)
         lines = []
         for i, name in enumerate(res.joint_names):
-            (line,) = ax.plot(res.times, res.states[:, i], lw=1.3, color=colors[i], label=name)
+            text = _line_label(name, q_units[i], mixed)
+            (line,) = ax.plot(res.times, res.states[:, i], lw=1.3, color=colors[i], label=text)
             ax.plot(reference_times, reference_states[:, i], "--", color=colors[i], lw=1)
             lines.append(line)
-        ax.set_ylabel("joint position [rad]")
+        ax.set_ylabel(_axis_label("joint position", q_units))
         ax.set_title(label)
         ax.grid(alpha=0.3)
         ax.legend(handles=lines + keys, loc="upper left", ncol=4, fontsize=7)
@@ -271,8 +275,8 @@ def plot_case_b(
         keys_u = [Line2D([], [], color="0.4", lw=1, ls="--", label="effort limit")]
     else:
         keys_u = []
-    ax_err.set_ylabel("tracking error\nmax |q - q_ref| [rad]")
-    ax_u.set_ylabel("requested effort\nmax |u| [N m]")
+    ax_err.set_ylabel(_axis_label("tracking error\nmax |q - q_ref|", q_units))
+    ax_u.set_ylabel(_axis_label("requested effort\nmax |u|", u_units))
     for ax, extra in ((ax_err, []), (ax_u, keys_u)):
         handles, _ = ax.get_legend_handles_labels()
         ax.legend(handles=handles + extra + keys[1:], loc="upper left", ncol=3, fontsize=7)

@@ -22,6 +22,7 @@ PLANS: dict[str, list[str]] = {
     # no forward singularity to cross ('parallel-lqr singularities four_bar' finds none)
     "four_bar": ["--from", "home", "--to", "upright", "--duration", "1"],
     "rrr_3": ["--from", "home", "--end-effector", "0.03", "0.02", "0", "--duration", "1"],
+    "two_rpr": ["--from", "home", "--to", "reach", "--duration", "1"],
     "delta": ["--from", "home", "--end-effector", "0.05", "0.03", "-0.45", "--duration", "1"],
 }
 """The ``parallel-lqr plan`` arguments of each shipped reference (after the robot's name)."""

@@ -161,7 +161,7 @@ def test_delta_plan_to_an_end_effector_point_is_tracked_by_the_lqr_under_pushes(
     assert report.tracked
 
 
-@pytest.mark.parametrize("name", ["four_bar", "rrr_3", "delta"])
+@pytest.mark.parametrize("name", ["four_bar", "rrr_3", "delta", "two_rpr"])
 def test_every_shipped_robot_has_a_planned_reference_track_finds_by_default(name, tmp_path):
     from parallel_lqr.cli import _default_reference
 
@@ -170,3 +170,18 @@ def test_every_shipped_robot_has_a_planned_reference_track_finds_by_default(name
     assert path.name in ("throw.npz", "plan.npz")
     reference = Trajectory.load(path, nx=robot.nx, nu=robot.nu)
     assert reference.meta["success"]
+
+
+def test_two_rpr_plan_with_prismatic_actuators_is_tracked_and_its_singular_line_is_found():
+    from parallel_lqr.singularities import find_singular_poses
+
+    robot = load_robot("two_rpr")
+    problem = planning.point_to_point_task(
+        robot, robot.pose("home"), robot.pose("reach"), duration=1.0, max_iterations=8
+    )
+    plan = problem.solve(robot)
+    assert plan.success
+    report = track_run(robot, plan.trajectory, TrackOptions(max_force=5.0, seed=1))
+    assert report.tracked
+    search = find_singular_poses(robot, samples=8, seed=0, max_poses=4)
+    assert search.poses and all(p.singularity_measure < 1e-8 for p in search.poses)
