@@ -43,8 +43,7 @@ def robot_viewer(robot: ParallelRobot, *, server: bool = False) -> RobotViewer:
     visual = load_visual_model(robot.description.urdf, robot.model)
     closures = [(c.frame_a, c.frame_b) for c in robot.closures]
     q = robot.pose()
-    pin.framesForwardKinematics(robot.model, robot.data, q)
-    extent = max(0.3, max(float(np.linalg.norm(m.translation)) for m in robot.data.oMf))
+    extent = motion_extent(robot, [q])
     measure = robot.singularity_measure(q)
     threshold = 0.25 * measure if np.isfinite(measure) and measure > 1e-9 else 0.1
     return RobotViewer(
@@ -54,8 +53,33 @@ def robot_viewer(robot: ParallelRobot, *, server: bool = False) -> RobotViewer:
         robot.end_effector,
         server=server,
         singularity_threshold=threshold,
-        camera_position=(0.0, -1.7 * extent, 0.5 * extent),
+        camera_position=framing_camera(extent),
     )
+
+
+CAMERA_STAND_OFF = 2.0
+"""Camera distance over the extent of what is shown: meshcat's 75 degree view then
+covers 1.5 times the extent around the origin, room for the links' visuals."""
+
+
+def motion_extent(robot: ParallelRobot, qs: ArrayLike, samples: int = 60) -> float:
+    """Farthest frame origin from the world origin over configurations (at most
+    ``samples`` of them, evenly spread) [m]; at least 0.05 m."""
+    qs = np.atleast_2d(np.asarray(qs, dtype=float))
+    pick = np.unique(np.linspace(0, qs.shape[0] - 1, min(samples, qs.shape[0])).astype(int))
+    data = robot.model.createData()
+    extent = 0.05
+    for q in qs[pick]:
+        pin.framesForwardKinematics(robot.model, data, q)
+        extent = max(extent, max(float(np.linalg.norm(m.translation)) for m in data.oMf))
+    return extent
+
+
+def framing_camera(extent: float) -> tuple[float, float, float]:
+    """A camera position (displayed frame, +z up) [m] that frames a ball of radius
+    ``extent`` [m] around the origin, seen from the front and a little above."""
+    d = CAMERA_STAND_OFF * extent
+    return (0.0, -0.96 * d, 0.28 * d)
 
 
 def viewer_singularity(robot: ParallelRobot, q: ArrayLike) -> float:
@@ -113,6 +137,8 @@ def animate_states(
             raise ViewerError(f"forces must have shape ({t.size}, 3), got {f.shape}")
     frames = resample(robot.model, t, x[:, : robot.nq], float(fps), f)
     singular = np.array([viewer_singularity(robot, q) for q in frames.qs])
+    extent = motion_extent(robot, np.vstack([robot.pose()[None, :], frames.qs]))
+    viewer.set_camera(framing_camera(extent))  # the whole robot along the whole motion
     viewer.animate(frames.times, frames.qs, forces=frames.forces, singularity=singular)
 
 

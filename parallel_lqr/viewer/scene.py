@@ -147,6 +147,8 @@ class RobotViewer:
 
         self._root.set_transform(up_transform)
         self._vis[_CAMERA].set_property("position", camera)
+        self.camera_position = np.asarray(camera_position, dtype=float)
+        """Where the camera is, in the displayed frame (+z up) [m]."""
 
         self._viz = MeshcatVisualizer(model, None, visual_model)
         self._viz.initViewer(viewer=self._root)
@@ -211,6 +213,7 @@ class RobotViewer:
             If ``position`` is not 3 finite numbers, or is the origin.
         """
         self._vis[_CAMERA].set_property("position", self._camera_property(position))
+        self.camera_position = np.asarray(position, dtype=float)
 
     def display(
         self,
