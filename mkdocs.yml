@@ -98,6 +98,7 @@ nav:
       - parallel_lqr.lqr: api/lqr.md
       - parallel_lqr.trajectory: api/trajectory.md
       - parallel_lqr.ct: api/ct.md
+      - parallel_lqr.estimation: api/estimation.md
       - parallel_lqr.plant: api/plant.md
       - parallel_lqr.simulation: api/simulation.md
       - parallel_lqr.mujoco: api/mujoco.md

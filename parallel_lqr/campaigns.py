@@ -360,6 +360,10 @@ def run_trial(trial: Trial) -> dict[str, Any]:
     }
     for name in ("max_error", "final_error", "max_action"):
         row[name] = float(_report_value(report, name))
+    summary_ = getattr(report, "estimation", None)
+    estimation = None if summary_ is None else summary_["max_estimation_error"]
+    if trial.options.sensors is not None:
+        row["max_estimation_error"] = "" if estimation is None else float(estimation)
     diverged = _report_value(report, "diverged_at")
     row["diverged_at"] = "" if diverged is None else float(diverged)
     return row
@@ -396,6 +400,7 @@ def _columns(trials: Sequence[Trial]) -> list[str]:
         "final_error",
         "max_action",
         "diverged_at",
+        *(["max_estimation_error"] if getattr(trials[0].options, "sensors", None) else []),
     ]
 
 
@@ -437,7 +442,7 @@ def _parse(column: str, text: str) -> Any:
         if text not in ("0", "1"):
             raise ValueError(text)
         return text == "1"
-    if column == "diverged_at" and text == "":
+    if column in ("diverged_at", "max_estimation_error") and text == "":
         return None
     return float(text)
 

@@ -27,6 +27,7 @@ from parallel_lqr.errors import (
     ParallelLQRError,
     RobotDescriptionError,
 )
+from parallel_lqr.estimation import make_estimator
 from parallel_lqr.files import check_out_dir, check_output, json_text, write_file
 from parallel_lqr.joints import format_quantity, unit_label
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
@@ -109,7 +110,7 @@ class HoldOptions:
     length_scale:
         Plant lengths scaled by this (model error; uniform, so the pose stays assembled).
     noise:
-        Measurement noise on q [rad].
+        Measurement noise on q [rad] (full-state feedback).
     delay:
         Control delay [periods].
     plant:
@@ -120,6 +121,13 @@ class HoldOptions:
     joint_limits:
         URDF position limits in the run: ``"report"``, ``"stop"`` or
         ``"ignore"`` (:class:`~parallel_lqr.simulation.SimulationOptions`).
+    sensors:
+        Output feedback (LQG): ``"actuated"``, ``"all"`` or a sensors file
+        (:func:`parallel_lqr.estimation.sensors_for`); None feeds back the
+        full state.
+    estimator:
+        ``"kalman"`` (the tangent-space steady-state filter) or ``"naive"``
+        (forward kinematics); used with ``sensors``.
     """
 
     pose: str | None = None
@@ -139,6 +147,8 @@ class HoldOptions:
     plant: str = "pinocchio"
     mujoco: MujocoOptions = MujocoOptions()
     joint_limits: str = "report"
+    sensors: str | None = None
+    estimator: str = "kalman"
 
 
 @dataclass(frozen=True)
@@ -171,6 +181,9 @@ class HoldReport:
         Largest loop-closure drift of one control period.
     offset:
         Largest joint offset of ``rest`` from the equilibrium [rad].
+    estimation:
+        With sensors: the estimator, the sensors and the largest and final
+        estimation errors [rad] (:func:`estimation_summary`); else None.
     files:
         The files written, if any.
     max_error_by_unit, final_error_by_unit, max_action_by_unit:
@@ -192,6 +205,7 @@ class HoldReport:
     saturated: bool
     max_residual: float
     offset: float
+    estimation: dict[str, Any] | None = None
     files: tuple[Path, ...] = ()
     max_error_by_unit: dict[str, float] = field(default_factory=dict)
     final_error_by_unit: dict[str, float] = field(default_factory=dict)
@@ -234,6 +248,8 @@ class HoldReport:
             "joint_limits": self.result.limit_events,
             "units": self.units,
         }
+        if self.estimation is not None:
+            out.update(self.estimation)
         if self.files:
             out["files"] = [str(f) for f in self.files]
         return out
@@ -316,8 +332,11 @@ def hold_run(
         raise_on_divergence=False,
         joint_limits=options.joint_limits,
     )
+    estimator = None
+    if options.sensors is not None:
+        estimator = make_estimator(robot, options.estimator, options.sensors, equilibrium=eq)
     try:
-        res = simulate(robot, ctrl, eq.x, options.duration, sim, plant=plant)
+        res = simulate(robot, ctrl, eq.x, options.duration, sim, plant=plant, estimator=estimator)
     except BaseException as exc:  # Ctrl-C, SIGTERM: keep the run so far next to the others
         if out is not None:
             keep_partial(exc, Path(out) / (stem or f"hold_{options.controller}"))
@@ -330,7 +349,10 @@ def hold_run(
             robot, ctrl, eq.x, 5.0, SimulationOptions(rate=options.rate), plant=plant_of()
         )
         rest = settle.states[-1]
-    score = score_hold(robot, res, rest, pushes)
+    # with sensors, the error's floor is the estimator's noise (about 1e-3 rad measured on
+    # the five-bar with 1e-4 rad encoders), so the end is judged as every recovery is
+    final_tol = FINAL_TOL if estimator is None else RECOVERY_TOL
+    score = score_hold(robot, res, rest, pushes, final_tol=final_tol)
     report = HoldReport(
         result=res,
         equilibrium=eq,
@@ -346,6 +368,7 @@ def hold_run(
         max_residual=score["max_residual"],
         offset=float(joint_errors(robot, rest[None, :], eq.x).max()),
         **_by_unit_fields(robot, res, rest),
+        estimation=estimation_summary(robot, res, estimator),
     )
     files: list[Path] = []
     if out is not None:
@@ -468,15 +491,33 @@ def joint_errors(robot: ParallelRobot, states: np.ndarray, x_ref: np.ndarray) ->
     )
 
 
+def estimation_summary(robot: ParallelRobot, res: SimulationResult, est: Any) -> dict | None:
+    """The estimator, its sensors and the largest and final estimation errors [rad]
+    (max over joints of |q^ (-) q|), next to the tracking error; None without one."""
+    if est is None or res.estimates is None:
+        return None
+    ok = np.isfinite(res.estimates).all(axis=1)
+    err = joint_errors(robot, res.estimates[ok], res.states[ok]) if ok.any() else np.array([])
+    return {
+        "estimator": est.name,
+        "sensors": list(est.sensors.names),
+        "max_estimation_error": float(err.max()) if err.size else float("nan"),
+        "final_estimation_error": float(err[-1]) if err.size else float("nan"),
+    }
+
+
 def score_hold(
     robot: ParallelRobot,
     res: SimulationResult,
     x_ref: np.ndarray,
     pushes: Sequence[Disturbance],
+    *,
+    final_tol: float = FINAL_TOL,
 ) -> dict[str, Any]:
-    """Recovered / max error / final error / max action of a holding run, against ``x_ref``."""
+    """Recovered / max error / final error / max action of a holding run, against ``x_ref``
+    (the final error must be under ``final_tol``)."""
     err = joint_errors(robot, res.states, x_ref)
-    recovered = res.diverged_at is None and bool(err[-1] < FINAL_TOL)
+    recovered = res.diverged_at is None and bool(err[-1] < final_tol)
     # before each next push (and at the end) the error must be back under RECOVERY_TOL
     for nxt in [*pushes[1:], None]:
         end = res.times[-1] if nxt is None else nxt.start
@@ -525,6 +566,9 @@ class TrackOptions:
         effort limits only with ``effort_limit``.
     joint_limits:
         URDF position limits in the run: ``"report"``, ``"stop"`` or ``"ignore"``.
+    sensors, estimator:
+        Output feedback, as in :class:`HoldOptions` (the Kalman filter is the
+        time-varying one along the reference).
     """
 
     seed: int = 0
@@ -536,6 +580,8 @@ class TrackOptions:
     plant: str = "pinocchio"
     mujoco: MujocoOptions = MujocoOptions()
     joint_limits: str = "report"
+    sensors: str | None = None
+    estimator: str = "kalman"
 
 
 @dataclass(frozen=True)
@@ -561,6 +607,8 @@ class TrackReport:
         Whether the actuators saturated.
     singularity_crossings:
         Times the reference crosses a forward singularity [s].
+    estimation:
+        With sensors, as in :class:`HoldReport`; else None.
     files:
         The files written, if any.
     max_error_by_unit, final_error_by_unit, max_action_by_unit, units:
@@ -581,6 +629,7 @@ class TrackReport:
     max_commanded_action: float
     saturated: bool
     singularity_crossings: tuple[float, ...]
+    estimation: dict[str, Any] | None = None
     files: tuple[Path, ...] = ()
     max_error_by_unit: dict[str, float] = field(default_factory=dict)
     final_error_by_unit: dict[str, float] = field(default_factory=dict)
@@ -620,6 +669,8 @@ class TrackReport:
             "units": self.units,
             "final_holds": self.final_holds,
         }
+        if self.estimation is not None:
+            out.update(self.estimation)
         if self.files:
             out["files"] = [str(f) for f in self.files]
         return out
@@ -701,8 +752,25 @@ def track_run(
     plant = make_plant(
         robot, options.plant, options.mujoco, rate=options.rate, limited=options.effort_limit
     )
+    estimator = None
+    if options.sensors is not None:
+        estimator = make_estimator(
+            robot,
+            options.estimator,
+            options.sensors,
+            reference=reference,
+            lqr=ctrl if isinstance(ctrl, TrajectoryLQR) else None,
+        )
     try:
-        res = simulate(robot, ctrl, reference.states[0], reference.duration, sim, plant=plant)
+        res = simulate(
+            robot,
+            ctrl,
+            reference.states[0],
+            reference.duration,
+            sim,
+            plant=plant,
+            estimator=estimator,
+        )
     except BaseException as exc:  # Ctrl-C, SIGTERM: keep the run so far next to the others
         if out is not None:
             keep_partial(exc, Path(out) / (stem or f"track_{options.controller}"))
@@ -727,6 +795,7 @@ def track_run(
         singularity_crossings=tuple(float(t) for t in crossings),
         final_holds=getattr(getattr(ctrl, "result", None), "final_holds", None),
         **_by_unit_fields(robot, res, refs),
+        estimation=estimation_summary(robot, res, estimator),
     )
     files: list[Path] = []
     if out is not None:

@@ -153,6 +153,7 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="load a robot description and report its kinematics")
     p.add_argument("robot", help=_ROBOT_HELP)
     p.add_argument("--pose", help="named pose (default: the first in the file)")
+    _sensor_arguments(p, estimator=False)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_check)
 
@@ -186,6 +187,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _joint_limit_option(p)
     _plant_arguments(p)
+    _sensor_arguments(p)
     p.add_argument("--out", default="parallel-lqr-stabilize", help="output folder")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--html", help="also write a standalone HTML animation of the run")
@@ -216,6 +218,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _joint_limit_option(p)
     _plant_arguments(p)
+    _sensor_arguments(p)
     p.add_argument("--out", default="parallel-lqr-track", help="output folder")
     p.add_argument(
         "--html",
@@ -493,10 +496,36 @@ def _mujoco_options(args: argparse.Namespace) -> Any:
     )
 
 
+def _sensor_arguments(p: argparse.ArgumentParser, *, estimator: bool = True) -> None:
+    p.add_argument(
+        "--sensors",
+        metavar="actuated|all|FILE",
+        help="output feedback (LQG) on these sensors: encoders on the actuated joints, "
+        "angle and velocity of every joint, or a YAML file with a 'sensors' list"
+        + ("" if estimator else " (default: the description's, else actuated)"),
+    )
+    if estimator:
+        p.add_argument(
+            "--estimator",
+            choices=["kalman", "naive"],
+            default="kalman",
+            help="with --sensors: the tangent-space Kalman filter, or forward kinematics (kalman)",
+        )
+
+
+def _print_estimation(rep: dict[str, Any]) -> None:
+    if rep.get("estimator"):
+        print(
+            f"  {rep['estimator']} estimator on {', '.join(rep['sensors'])}: max estimation "
+            f"error {rep['max_estimation_error']:.3g} rad, "
+            f"final {rep['final_estimation_error']:.2g} rad"
+        )
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from parallel_lqr.report import check_report
 
-    report = check_report(args.robot, args.pose)
+    report = check_report(args.robot, args.pose, args.sensors)
     if args.json:
         print(json_text(report))
         return 0
@@ -543,6 +572,18 @@ def _cmd_check(args: argparse.Namespace) -> int:
             f"  (k_q {w['k_q']:g}, k_v {w['k_v']:g}, k_u {w['k_u']:g})"
         )
     _print_effort(report["effort"], u_units)
+    obs = report["observability"]
+    if obs is None:
+        pass
+    elif obs.get("error"):
+        print(f"observability    {obs['error']}")
+    else:
+        hidden = obs["unobservable_modes"]
+        seen = "all modes seen" if not hidden else f"{len(hidden)} mode(s) unseen"
+        print(
+            f"observability    margin {obs['margin']:.3g} (dual PBH) with "
+            f"{', '.join(obs['sensors'])}: {seen}"
+        )
     return 0
 
 
@@ -595,6 +636,8 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             delay=args.delay,
             plant=args.plant,
             mujoco=_mujoco_options(args),
+            sensors=args.sensors,
+            estimator=args.estimator,
         )
         return _campaign(args, "hold", options, controllers, out, None, "stabilize.json")
     for name in controllers:
@@ -613,6 +656,8 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             plant=args.plant,
             mujoco=_mujoco_options(args),
             joint_limits="stop" if args.stop_at_joint_limits else "report",
+            sensors=args.sensors,
+            estimator=args.estimator,
         )
         html = args.html if name == controllers[0] else None
         report = hold_run(robot, options, out, html=html, progress=not args.json)
@@ -632,6 +677,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
                 f"{_by_unit(rep['max_action_by_unit'], 4)}"
             )
             _limit_lines(name, rep["joint_limits"], rep["units"])
+            _print_estimation(rep)
         print(f"wrote {out}/")
     return 0
 
@@ -656,6 +702,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
         plant=args.plant,
         mujoco=_mujoco_options(args),
         joint_limits="stop" if args.stop_at_joint_limits else "report",
+        sensors=args.sensors,
+        estimator=args.estimator,
     )
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     if args.trials:
@@ -687,6 +735,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
                 )
             )
             _limit_lines(name, rep["joint_limits"], rep["units"])
+            _print_estimation(rep)
         crossings = summary[controllers[0]]["singularity_crossings"]
         print(f"singularity crossings at {', '.join(f'{t:.3f}' for t in crossings) or 'none'} s")
         print(f"wrote {args.out}/")

@@ -46,6 +46,7 @@ NATIVE_KEYS = {
     "end_effector": "frame where disturbances act and whose path is drawn",
     "weights": "default LQR weights {k_q, k_v, k_u}",
     "joint_types": "mapping of URDF joint name to spherical, universal_xy (..._zy, ...) or fixed",
+    "sensors": "list of sensors {type: angle|velocity|position, joint|frame, noise, rate}",
 }
 GEPETTO_KEYS = {
     "closed_loop": "list of [frame_a, frame_b] pairs",
@@ -62,6 +63,17 @@ GEPETTO_JOINT_TYPES = {
 CLOSURE_KEYS = ("name", "type", "frame_a", "offset_a", "frame_b", "offset_b")
 WEIGHT_KEYS = ("k_q", "k_v", "k_u")
 POSE_LONG_KEYS = ("joints", "preload")
+SENSOR_KEYS = {
+    "type": "what is measured: angle or velocity (of a joint), position (of a frame)",
+    "joint": "the joint measured (angle, velocity)",
+    "frame": "the frame whose world position is measured (position)",
+    "noise": "standard deviation of the Gaussian noise [rad, rad/s or m]",
+    "rate": "sampling rate [Hz]",
+}
+SENSOR_TYPES = ("angle", "velocity", "position")
+DEFAULT_SENSOR_NOISE = {"angle": 1e-4, "velocity": 1e-2, "position": 1e-3}
+"""Noise of a sensor entry without ``noise``: an encoder, its speed, a camera [rad, rad/s, m]."""
+DEFAULT_SENSOR_RATE = 1000.0
 
 MAX_DEPTH = 32
 """Deepest nesting of YAML collections accepted in a description."""
@@ -120,6 +132,33 @@ class PoseSpec:
 
 
 @dataclass(frozen=True)
+class SensorSpec:
+    """One measured quantity (a ``sensors`` entry of the description).
+
+    Attributes
+    ----------
+    type:
+        ``"angle"`` or ``"velocity"`` of a one-degree-of-freedom joint, or
+        ``"position"`` (3, world axes) of a frame.
+    target:
+        The joint or frame name.
+    noise:
+        Standard deviation of the additive Gaussian noise [rad, rad/s or m].
+    rate:
+        Sampling rate [Hz].
+    """
+
+    type: str
+    target: str
+    noise: float
+    rate: float = DEFAULT_SENSOR_RATE
+
+    @property
+    def label(self) -> str:
+        return f"{self.type}:{self.target}"
+
+
+@dataclass(frozen=True)
 class RobotDescription:
     """A validated robot description, before it is checked against its URDF.
 
@@ -149,6 +188,9 @@ class RobotDescription:
     joint_types:
         URDF joints replaced by ball, universal or locked joints, name ->
         one of :data:`parallel_lqr.joints.JOINT_TYPES`, in file order.
+    sensors:
+        What is measured (``sensors`` key); empty means the default, encoders
+        (angles) on the actuated joints.
     """
 
     path: Path
@@ -164,6 +206,7 @@ class RobotDescription:
     )
     dialect: str = "native"
     joint_types: dict[str, str] = field(default_factory=dict)
+    sensors: tuple[SensorSpec, ...] = ()
 
 
 def load_description(path: str | Path) -> RobotDescription:
@@ -399,7 +442,71 @@ def _common(
         weights=weights,
         dialect=dialect,
         joint_types=dict(joint_types or {}),
+        sensors=parse_sensors(path, data.get("sensors", [])),
     )
+
+
+def parse_sensors(path: Path, raw: Any, key: str = "sensors") -> tuple[SensorSpec, ...]:
+    """The ``sensors`` list of a description (or of a sensors file), validated.
+
+    Each entry is a mapping ``{type, joint | frame, noise, rate}``; names are
+    checked against the robot later (:class:`parallel_lqr.estimation.Sensors`).
+    """
+    if raw is None:
+        return ()
+    if not isinstance(raw, list):
+        raise RobotDescriptionError(path, key, f"expected a list of sensors, got {_kind(raw)}")
+    out = []
+    for i, item in enumerate(raw):
+        where = f"{key}[{i}]"
+        if not isinstance(item, Mapping):
+            raise RobotDescriptionError(
+                path, where, f"expected a mapping with keys {', '.join(SENSOR_KEYS)}"
+            )
+        _check_keys(path, where, item, SENSOR_KEYS)
+        kind = item.get("type")
+        if kind not in SENSOR_TYPES:
+            raise RobotDescriptionError(
+                path, f"{where}.type", f"expected one of {', '.join(SENSOR_TYPES)}, got {kind!r}"
+            )
+        target_key = "frame" if kind == "position" else "joint"
+        target = item.get(target_key)
+        if not isinstance(target, str) or not target:
+            raise RobotDescriptionError(
+                path, f"{where}.{target_key}", f"a {kind} sensor needs a {target_key} name"
+            )
+        noise = _number(path, f"{where}.noise", item.get("noise", DEFAULT_SENSOR_NOISE[kind]))
+        rate = _number(path, f"{where}.rate", item.get("rate", DEFAULT_SENSOR_RATE))
+        if noise <= 0:
+            raise RobotDescriptionError(
+                path, f"{where}.noise", f"expected a positive standard deviation, got {noise!r}"
+            )
+        if rate <= 0:
+            raise RobotDescriptionError(
+                path, f"{where}.rate", f"expected a positive rate [Hz], got {rate!r}"
+            )
+        out.append(SensorSpec(kind, target, noise, rate))
+    return tuple(out)
+
+
+def load_sensors(path: str | Path) -> tuple[SensorSpec, ...]:
+    """Read a sensors file: a YAML mapping with one key, ``sensors`` (as in a description)."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise RobotDescriptionError(path, None, "sensors file not found") from None
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise RobotDescriptionError(path, None, f"cannot read the sensors file ({exc})") from None
+    if not isinstance(data, Mapping) or "sensors" not in data:
+        raise RobotDescriptionError(
+            path, None, f"expected a mapping with the key 'sensors', got {_kind(data)}"
+        )
+    _check_keys(path, None, data, {"sensors": NATIVE_KEYS["sensors"]})
+    specs = parse_sensors(path, data["sensors"])
+    if not specs:
+        raise RobotDescriptionError(path, "sensors", "expected at least one sensor")
+    return specs
 
 
 def package_share_dirs() -> list[Path]:

@@ -161,6 +161,23 @@ class EffortLimitError(ControllerError):
         super().__init__(message)
 
 
+class NotObservableError(ControllerError):
+    """The chosen sensors cannot see a mode of the linearisation (dual PBH test).
+
+    Attributes
+    ----------
+    modes:
+        The eigenvalues of the unobservable modes.
+    suggestions:
+        For each mode, a sensor label (``angle:q3``) that would see it, or None.
+    """
+
+    def __init__(self, message: str, modes: Any = None, suggestions: Any = None) -> None:
+        self.modes = modes
+        self.suggestions = suggestions
+        super().__init__(message)
+
+
 class TrajectoryError(ParallelLQRError, ValueError):
     """A reference trajectory is malformed or cannot be read."""
 

@@ -121,6 +121,39 @@ def plot_tracking(
     return fig
 
 
+def plot_estimates(
+    results: dict[str, SimulationResult], x_ref: np.ndarray, *, limit: float | None = None
+) -> Figure:
+    """Fig. 5 style for output feedback: each joint's error, the truth solid and the
+    estimate the controller saw dashed, one panel per run; grey bands where a force acts.
+
+    ``limit`` clips the vertical axis [rad] (a lost estimate would flatten the rest).
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(
+        len(results), 1, figsize=(9, 3.2 * len(results)), sharex=True, squeeze=False
+    )
+    for ax, (label, res) in zip(axes[:, 0], results.items(), strict=True):
+        shade_disturbances(ax, res.disturbances)
+        nq = len(res.joint_names)
+        ref = np.asarray(x_ref)[:nq]
+        for i, name in enumerate(res.joint_names):
+            (line,) = ax.plot(res.times, res.states[:, i] - ref[i], lw=1.2, label=name)
+            if res.estimates is not None:
+                ax.plot(res.times, res.estimates[:, i] - ref[i], "--", color=line.get_color(), lw=1)
+        if res.diverged_at is not None:
+            ax.axvline(res.diverged_at, color="r", lw=1, ls=":")
+        if limit is not None:
+            ax.set_ylim(-limit, limit)
+        ax.set_ylabel("joint error [rad]")
+        ax.set_title(label)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", ncol=nq, fontsize=8)
+    axes[-1, 0].set_xlabel("time [s] (solid: truth, dashed: estimate)")
+    fig.tight_layout()
+    return fig
+
+
 def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
     """Save as PNG and SVG next to each other; returns both paths."""
     stem = Path(stem)

@@ -8,14 +8,17 @@ from typing import Any
 import numpy as np
 
 from parallel_lqr.dynamics import EQUILIBRIUM_TOL, dynamics_of
-from parallel_lqr.errors import NotStabilizableError
+from parallel_lqr.errors import NotStabilizableError, ParallelLQRError
+from parallel_lqr.estimation import observability
 from parallel_lqr.lqr import FixedPointLQR, stabilizability, tangent_linearization
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.registry import shipped_robots
 from parallel_lqr.robot import ParallelRobot, load_robot
 
 
-def check_report(robot: ParallelRobot | str | Path, pose: str | None = None) -> dict[str, Any]:
+def check_report(
+    robot: ParallelRobot | str | Path, pose: str | None = None, sensors: str | None = None
+) -> dict[str, Any]:
     """What ``parallel-lqr check`` prints: sizes, assembled pose, residual, singularity.
 
     Parameters
@@ -24,6 +27,9 @@ def check_report(robot: ParallelRobot | str | Path, pose: str | None = None) -> 
         A robot, or the path of its YAML description.
     pose:
         Pose name; default the first pose, else the URDF zero configuration.
+    sensors:
+        Sensors of the observability test (:func:`parallel_lqr.estimation.sensors_for`;
+        default the description's, else encoders on the actuated joints).
     """
     if not isinstance(robot, ParallelRobot):
         robot = load_robot(robot)
@@ -63,9 +69,11 @@ def check_report(robot: ParallelRobot | str | Path, pose: str | None = None) -> 
         equilibrium["diagnosis"] = str(dynamics_of(robot).equilibrium_error(eq_min, where))
         report["lqr"] = None
         report["effort"] = effort_report(robot, None)
+        report["observability"] = None
         return report
     report["lqr"] = lqr_report(robot, name if name is not None else q)
     report["effort"] = effort_report(robot, np.asarray(report["lqr"]["u0"]))
+    report["observability"] = observability_report(robot, name if name is not None else q, sensors)
     return report
 
 
@@ -134,6 +142,17 @@ def effort_report(robot: ParallelRobot, holding: np.ndarray | None) -> dict[str,
         "exceeded": exceeded,
         "warnings": warnings,
     }
+
+
+def observability_report(
+    robot: ParallelRobot, pose: str | np.ndarray, sensors: str | None = None
+) -> dict[str, Any]:
+    """The dual PBH test at the held pose: ``{sensors, margin, unobservable_modes}``."""
+    eq = holding_equilibrium(robot, pose)
+    try:
+        return observability(robot, eq, sensors=sensors).as_dict()
+    except ParallelLQRError as exc:  # sensors that do not fit the robot
+        return {"sensors": [], "margin": None, "unobservable_modes": [], "error": str(exc)}
 
 
 def lqr_report(robot: ParallelRobot, pose: str | np.ndarray) -> dict[str, Any]:

@@ -16,7 +16,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -34,6 +34,30 @@ Controller = Callable[[np.ndarray, float], np.ndarray]
 MAX_STEPS = 10**7
 """Most control steps of one run: the record is held in memory (for the five-bar, 16
 doubles a step, 1.3 GB at the cap)."""
+
+
+@runtime_checkable
+class Estimator(Protocol):
+    """What the loop needs from a state estimator (output feedback, LQG).
+
+    :mod:`parallel_lqr.estimation` provides the Kalman filters and the naive
+    forward-kinematics baseline; the loop itself knows only this protocol.
+    """
+
+    name: str
+
+    def reset(self, x0: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """Start from the estimate ``x0`` at time ``t`` [s]; returns the estimate taken."""
+        ...
+
+    def measure(self, x: np.ndarray, t: float, rng: np.random.Generator) -> np.ndarray | None:
+        """The sensors' noisy reading of the true state at ``t``, or None between samples."""
+        ...
+
+    def update(self, t: float, y: np.ndarray | None, u: np.ndarray | None) -> np.ndarray:
+        """Predict to ``t`` with the action applied since the last call (None at the
+        start), correct with ``y`` if any; returns the estimate the controller sees."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -180,6 +204,10 @@ class SimulationResult:
     joint_units, actuator_units:
         Position unit of each joint (rad or m) and effort unit of each
         actuator (N m or N), for reports and figure axes.
+    estimates:
+        With an estimator: the estimates the controller saw (N, nx), else None.
+    estimator:
+        The estimator's name, or None (full-state feedback).
     """
 
     times: np.ndarray
@@ -197,6 +225,14 @@ class SimulationResult:
     plant_settings: dict[str, Any] = field(default_factory=dict)
     joint_units: tuple[str, ...] = ()
     actuator_units: tuple[str, ...] = ()
+    estimates: np.ndarray | None = None
+    estimator: str | None = None
+
+    def estimation_error(self, nq: int) -> np.ndarray | None:
+        """max_j |q^_j - q_j| at each time [rad or m] (None without an estimator)."""
+        if self.estimates is None:
+            return None
+        return np.abs(self.estimates[:, :nq] - self.states[:, :nq]).max(axis=1)
 
     @property
     def saturated(self) -> bool:
@@ -219,6 +255,8 @@ class SimulationResult:
             "joint_names": names_array(self.joint_names),
             "actuated_names": names_array(self.actuated_names),
         }
+        if self.estimates is not None:
+            arrays["estimates"] = self.estimates
         meta = {
             "events": self.events,
             "disturbances": [d.__dict__ for d in self.disturbances],
@@ -227,6 +265,7 @@ class SimulationResult:
             "plant_settings": self.plant_settings,
             "joint_units": list(self.joint_units),
             "actuator_units": list(self.actuator_units),
+            "estimator": self.estimator,
         }
 
         def table() -> tuple[list[str], np.ndarray]:
@@ -283,6 +322,8 @@ class SimulationResult:
                 plant_settings=meta.get("plant_settings", {}),
                 joint_units=tuple(meta.get("joint_units", ())),
                 actuator_units=tuple(meta.get("actuator_units", ())),
+                estimates=(np.asarray(f["estimates"], dtype=float) if "estimates" in f else None),
+                estimator=meta.get("estimator"),
             )
         except (KeyError, ValueError, TypeError, AttributeError) as exc:
             raise FileError(path, f"not a simulation record ({short(str(exc))[1:-1]})") from None
@@ -299,6 +340,8 @@ def simulate(
     options: SimulationOptions = SimulationOptions(),
     *,
     plant: Plant | None = None,
+    estimator: Estimator | None = None,
+    x_hat0: np.ndarray | None = None,
 ) -> SimulationResult:
     """Run the closed loop ``x_dot = g(x, sat(pi(x~, t)))`` from ``x0`` for ``duration`` s.
 
@@ -369,8 +412,22 @@ def simulate(
     residuals = np.zeros(n_steps + 1)
     events: list[dict[str, Any]] = []
     queue = [np.zeros(nu)] * delay
+    if estimator is not None:
+        if not isinstance(estimator, Estimator):
+            raise DynamicsError(
+                "estimator must implement parallel_lqr.simulation.Estimator (reset, measure, "
+                f"update, name), got {type(estimator).__name__}"
+            )
+        if noise:
+            raise DynamicsError(
+                "options.noise perturbs the state the controller sees; with an estimator, "
+                "the sensors' own noise applies: set noise to 0"
+            )
+    estimates = np.full((n_steps + 1, model.nx), np.nan) if estimator is not None else None
 
     x = plant.reset(np.asarray(x0, dtype=float))
+    if estimator is not None:
+        estimator.reset(x if x_hat0 is None else np.asarray(x_hat0, dtype=float), 0.0)
     windows = list(options.disturbances)
     frame_of = {id(d): (d.frame if d.frame is not None else ee) for d in windows}
     saturating = False
@@ -398,6 +455,8 @@ def simulate(
                 model.joint_units[c.split(":")[0]]["position"] for c in model.configuration_names
             ),
             actuator_units=model.actuator_units,
+            estimates=None if estimates is None else estimates[:n],
+            estimator=None if estimator is None else str(estimator.name),
         )
 
     try:
@@ -436,11 +495,23 @@ def simulate(
                     frame = frame_of[id(d)]
                     external[frame] = external.get(frame, 0) + _wrench(d.force)
                     forces[k] += np.asarray(d.force[:3])
+            seen = x
+            if estimator is not None:
+                try:
+                    reading = estimator.measure(x, t, rng)
+                    seen = estimator.update(t, reading, actions[k - 1] if k else None)
+                    if not math.isfinite(seen @ seen):
+                        raise FloatingPointError("non-finite estimate")
+                except (FloatingPointError, AssemblyError, np.linalg.LinAlgError) as exc:
+                    diverged_at = t
+                    message = f"the estimator failed: {exc}"
+                    events.append({"time": t, "kind": "divergence", "reason": message})
+                    break
+                estimates[k] = seen  # type: ignore[index]
             if k == n_steps:
                 if k:
                     actions[k], commanded[k] = actions[k - 1], commanded[k - 1]
                 break
-            seen = x
             if noise:
                 if add is None:
                     seen = x.copy()

@@ -29,6 +29,7 @@ from parallel_lqr.bench.references import law_samples, random_states, swing_refe
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import Equilibrium, dynamics_of
 from parallel_lqr.errors import ParallelLQRError
+from parallel_lqr.estimation import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
 from parallel_lqr.plant import PROJECTION_TOL, PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
@@ -90,15 +91,25 @@ def bench_control_law(case: Case, settings: Settings) -> dict[str, Any]:
         return run
 
     n = len(samples)
-    times = measure(
-        {
-            "trajectory_lqr": batch(lqr, samples),
-            "computed_torque": batch(ct, samples),
-            "fixed_point_lqr": batch(fixed, fixed_samples),
-        },
-        settings,
-        dict.fromkeys(("trajectory_lqr", "computed_torque", "fixed_point_lqr"), n),
-    )
+    laws = {
+        "trajectory_lqr": batch(lqr, samples),
+        "computed_torque": batch(ct, samples),
+        "fixed_point_lqr": batch(fixed, fixed_samples),
+    }
+    try:  # one step of the output-feedback estimator: predict over 1 ms, then correct
+        kalman = SteadyStateKalman(robot, case.equilibrium)
+    except ParallelLQRError:
+        kalman = None
+    if kalman is not None:
+        readings = [kalman.sensors.h(x) for x, _ in fixed_samples]
+
+        def estimator_steps() -> None:
+            kalman.reset(eq_x)
+            for k, y in enumerate(readings, start=1):
+                kalman.update(k / RATE, y, case.equilibrium.u)
+
+        laws["kalman_step"] = estimator_steps
+    times = measure(laws, settings, dict.fromkeys(laws, n))
     law_ratio = ratio(times["computed_torque"], times["trajectory_lqr"])
     lqr_time = float(np.median(times["trajectory_lqr"]))
     fixed_time = float(np.median(times["fixed_point_lqr"]))
@@ -180,9 +191,15 @@ def bench_synthesis(case: Case, settings: Settings) -> dict[str, Any]:
         references.append(("swing", case.swing))
     for name, reference in references:
         rounds = []
+        kalman_totals = []
         for _ in range(settings.repeats):
             gc.collect()
-            rounds.append(dict(TrajectoryLQR(robot, reference).result.timings))
+            lqr = TrajectoryLQR(robot, reference)
+            rounds.append(dict(lqr.result.timings))
+            try:  # the dual (filter) Riccati along the same reference, the LQR's A~ reused
+                kalman_totals.append(TrajectoryKalman(robot, reference, lqr=lqr).result.timings)
+            except ParallelLQRError:
+                pass
         totals = np.array([r["total"] for r in rounds])
         entry: dict[str, Any] = {
             "duration_s": reference.duration,
@@ -200,6 +217,8 @@ def bench_synthesis(case: Case, settings: Settings) -> dict[str, Any]:
                 "share": float(np.median(values / totals)),
                 "per_knot_s": float(np.median(values)) / reference.times.size,
             }
+        if kalman_totals:
+            entry["kalman_synthesis"] = stats(np.array([t["total"] for t in kalman_totals]))
         out["references"][name] = entry
         if robot.name == "five_bar":
             # every part is a loop over the knots: scale to the 5 s of the target
