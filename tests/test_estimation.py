@@ -398,3 +398,29 @@ def test_a_run_with_an_estimator_keeps_its_estimates_through_npz(five_bar, uprig
     back = type(res).load(res.save(tmp_path / "run.npz"))
     assert back.estimator == "kalman"
     np.testing.assert_array_equal(back.estimates, res.estimates)
+
+
+def test_the_trajectory_filter_tracks_the_throw_from_two_encoders(five_bar):
+    from parallel_lqr.cases import TrackOptions, track_run
+
+    throw = Trajectory.load(FIVE_BAR.parent / "throw.npz")
+    report = track_run(five_bar, throw, TrackOptions(seed=0, sensors="actuated"))
+    assert report.tracked and report.estimation["estimator"] == "kalman"
+    assert report.estimation["max_estimation_error"] < 1e-2
+    assert len(report.singularity_crossings) == 2
+
+
+def test_the_doubling_fallback_finds_scipys_dare_solution(monkeypatch):
+    from parallel_lqr import estimation
+
+    rng = np.random.default_rng(0)
+    phi = np.eye(3) + 0.01 * rng.standard_normal((3, 3))
+    c = rng.standard_normal((2, 3))
+    q, r = 1e-3 * np.eye(3), 1e-2 * np.eye(2)
+    expected = scipy.linalg.solve_discrete_are(phi.T, c.T, q, r)
+
+    def refuse(*args):
+        raise ValueError("refused")
+
+    monkeypatch.setattr(estimation.scipy.linalg, "solve_discrete_are", refuse)
+    np.testing.assert_allclose(estimation.filter_dare(phi, c, q, r), expected, rtol=1e-9)
