@@ -380,7 +380,12 @@ def hold_run(
         title = f"{robot.name}: {options.controller.upper()} holding '{pose}' (grey: pushes)"
         if options.plant != "pinocchio":
             title += f", on {options.plant}"
-        files += save_figure(plot_errors(res, eq.x, title=title), folder / name)
+        if options.limit_factor is not None:
+            limit = options.limit_factor * np.abs(eq.u)
+        else:
+            limit = robot.effort_limits() if options.effort_limit else None
+        fig = plot_errors(res, eq.x, title=title, effort_limit=limit)
+        files += save_figure(fig, folder / name)
         files += _save_run(res, folder / name)
     if html is not None:
         files.append(_animation(robot, res, html))

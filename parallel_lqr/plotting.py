@@ -50,11 +50,17 @@ def plot_errors(
     *,
     title: str = "",
     action_panel: bool = True,
+    effort_limit: np.ndarray | None = None,
 ) -> Figure:
     """Fig. 5 style: each joint's error over time, grey bands where a force acts.
 
     Axes carry the joints' units (rad for revolute, m for prismatic joints;
     N m and N for the actions); with mixed units each line names its own.
+    Each joint keeps its colour in both panels (an actuator takes its joint's).
+    ``effort_limit`` [N m or N], one per actuator, is drawn as dashed lines at
+    +-limit; where the controller asked for more than it got (saturation), the
+    request is drawn dotted and its peak named in the legend, the axis staying
+    on the applied actions.
     """
     plt = _pyplot()
     rows = 2 if action_panel else 1
@@ -65,8 +71,10 @@ def plot_errors(
     shade_disturbances(ax, result.disturbances)
     q_units = _units_of(result, nq, "joint_units", "rad")
     mixed = len(set(q_units)) > 1
+    colors = joint_colors(nq)
     for i, name in enumerate(result.joint_names):
-        ax.plot(result.times, err[:, i], lw=1.2, label=_line_label(name, q_units[i], mixed))
+        label = _line_label(name, q_units[i], mixed)
+        ax.plot(result.times, err[:, i], lw=1.2, color=colors[i], label=label)
     ax.set_ylabel(_axis_label("joint error", q_units))
     ax.legend(loc="upper right", ncol=nq, fontsize=8)
     ax.grid(alpha=0.3)
@@ -77,9 +85,28 @@ def plot_errors(
         shade_disturbances(ax2, result.disturbances)
         u_units = _units_of(result, len(result.actuated_names), "actuator_units", "N m")
         u_mixed = len(set(u_units)) > 1
+        names = list(result.joint_names)
+        top = float(np.abs(result.actions).max(initial=0.0))
         for i, name in enumerate(result.actuated_names):
+            color = colors[names.index(name)] if name in names else None
             label = _line_label(f"u {name}", u_units[i], u_mixed)
-            ax2.plot(result.times, result.actions[:, i], lw=1.2, label=label)
+            ax2.plot(result.times, result.actions[:, i], lw=1.2, color=color, label=label)
+            asked = np.asarray(result.commanded)[:, i] if result.commanded.size else None
+            if asked is not None and np.abs(asked - result.actions[:, i]).max() > 1e-9:
+                peak = float(np.abs(asked).max())
+                ax2.plot(
+                    result.times, asked, ":", lw=1.0, color=color,
+                    label=f"u {name} requested (peak {peak:.2g})",
+                )  # fmt: skip
+            if effort_limit is not None and np.isfinite(effort_limit[i]):
+                for sign in (1.0, -1.0):
+                    ax2.axhline(
+                        sign * effort_limit[i], color=color, lw=0.9, ls="--",
+                        label=f"effort limit {name}" if sign > 0 else None,
+                    )  # fmt: skip
+                top = max(top, float(effort_limit[i]))
+        if top > 0:
+            ax2.set_ylim(-1.15 * top, 1.15 * top)
         ax2.set_ylabel(_axis_label("action", u_units))
         ax2.legend(loc="upper right", fontsize=8)
         ax2.grid(alpha=0.3)

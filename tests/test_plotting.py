@@ -77,3 +77,20 @@ def test_write_track_figure_writes_png_and_svg(tmp_path):
     paths = write_track_figure(reports, tmp_path, robot=robot)
     assert [p.suffix for p in paths] == [".png", ".svg"]
     assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_case_a_figure_keeps_joint_colours_draws_the_limit_and_ct_request(tmp_path):
+    from parallel_lqr.cases import HoldOptions, hold_run
+    from parallel_lqr.plotting import plot_errors
+
+    robot = load_robot("five_bar")
+    report = hold_run(robot, HoldOptions(duration=2.0, controller="ct"))
+    eq_x = report.result.states[0]
+    fig = plot_errors(report.result, eq_x, effort_limit=robot.effort_limits())
+    errors, actions = fig.axes
+    colour = {line.get_label(): line.get_color() for line in errors.lines}
+    labels = [t.get_text() for t in actions.get_legend().get_texts()]
+    assert "effort limit q1" in labels
+    assert any(label.startswith("u q1 requested (peak") for label in labels)
+    applied = {line.get_label(): line.get_color() for line in actions.lines}
+    assert applied["u q1"] == colour["q1"] and applied["u q5"] == colour["q5"]
