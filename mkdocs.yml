@@ -94,6 +94,8 @@ nav:
       - parallel_lqr.robot: api/robot.md
       - parallel_lqr.dynamics: api/dynamics.md
       - parallel_lqr.tangent: api/tangent.md
+      - parallel_lqr.idle: api/idle.md
+      - parallel_lqr.scale: api/scale.md
       - parallel_lqr.singularities: api/singularities.md
       - parallel_lqr.lqr: api/lqr.md
       - parallel_lqr.trajectory: api/trajectory.md

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import Equilibrium
@@ -29,12 +30,14 @@ from parallel_lqr.errors import (
 )
 from parallel_lqr.estimation import make_estimator
 from parallel_lqr.files import check_out_dir, check_output, json_text, write_file
+from parallel_lqr.idle import idle_joint_mask
 from parallel_lqr.joints import format_quantity, unit_label
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.lqr import TrajectoryLQR, sampled_fixed_point_lqr
 from parallel_lqr.mujoco import MujocoOptions, MujocoPlant
 from parallel_lqr.plant import PinocchioPlant, Plant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import ParallelRobot
+from parallel_lqr.scale import robot_scale, scaled_push
 from parallel_lqr.simulation import (
     Disturbance,
     SimulationOptions,
@@ -43,6 +46,7 @@ from parallel_lqr.simulation import (
     partial_result,
     simulate,
 )
+from parallel_lqr.tangent import null_space
 from parallel_lqr.trajectory import Trajectory
 
 CONTROLLERS = ("lqr", "ct")
@@ -52,6 +56,10 @@ RECOVERY_TOL = 1e-2
 """Joint error [rad] that must be regained before each next push (and 1e-3 at the end)."""
 
 FINAL_TOL = 1e-3
+
+REST_TOL = 1e-6
+"""Acceleration residual [rad/s^2] of the held state above which recovery is
+judged against the closed loop's own rest state rather than the pose."""
 
 TRACK_TOL = 1e-2
 """Final joint error [rad] below which a tracking run counts as tracked."""
@@ -94,7 +102,14 @@ class HoldOptions:
     seed:
         Seed of the push magnitudes.
     max_force:
-        Pushes are drawn from U(-max_force, 0) [N], horizontal at the end effector.
+        Pushes are drawn from U(-max_force, 0) [N]; ``None``: the robot's
+        default (:func:`default_push`).
+    push_frame:
+        Frame the pushes act at; ``None``: the YAML's ``push.frame``, else the
+        end effector.
+    push_direction:
+        Direction of the pushes (normalised); ``None``: the YAML's
+        ``push.direction``, else :func:`horizontal_push_direction`.
     period, width:
         One push every ``period`` s lasting ``width`` s.
     rate:
@@ -133,7 +148,9 @@ class HoldOptions:
     pose: str | None = None
     duration: float = 30.0
     seed: int = 0
-    max_force: float = 15.0
+    max_force: float | None = None
+    push_frame: str | None = None
+    push_direction: tuple[float, float, float] | None = None
     period: float = 3.0
     width: float = 0.2
     rate: float = 1000.0
@@ -232,6 +249,8 @@ class HoldReport:
             "saturated": self.saturated,
             "max_residual": self.max_residual,
             "disturbances": _pushes(self.result.disturbances),
+            "push_forces": [list(d.force) for d in self.result.disturbances],
+            "push_frame": next((d.frame for d in self.result.disturbances if d.frame), None),
             "diverged_at": self.result.diverged_at,
             "offset": self.offset,
             "controller": self.controller,
@@ -299,15 +318,23 @@ def hold_run(
             "use --no-effort-limit (effort_limit=False)",
         )
     if options.controller == "lqr":
-        ctrl: Any = FixedPointLQR(robot, eq)
+        # the discrete design when the poles are too fast for the rate
+        ctrl: Any = sampled_fixed_point_lqr(robot, eq, options.rate)
     else:
         ctrl = ComputedTorque(robot, eq.x)
+    max_force, frame, direction = default_push(robot)
+    if options.push_direction is not None and not np.any(options.push_direction):
+        raise ControllerError("the push direction must be a non-zero vector")
+    if options.push_frame is not None:
+        robot.frame_id(options.push_frame)  # unknown names fail here, listing the frames
     pushes = paper_disturbances(
         options.duration,
         seed=options.seed,
         period=options.period,
         width=options.width,
-        max_force=options.max_force,
+        max_force=max_force if options.max_force is None else options.max_force,
+        direction=direction if options.push_direction is None else options.push_direction,
+        frame=frame if options.push_frame is None else options.push_frame,
     )
     scaled = options.mass_scale != 1.0 or options.length_scale != 1.0
     limited = bool(options.effort_limit or options.limit_factor is not None)
@@ -342,9 +369,11 @@ def hold_run(
             keep_partial(exc, Path(out) / (stem or f"hold_{options.controller}"))
         raise
     rest = eq.x
-    if scaled:
-        # with a model error the robot settles at an offset: recovery is judged
-        # against that rest state, found by the same closed loop without pushes
+    if scaled or eq.residual > REST_TOL:
+        # with a model error, or at a pose that is not quite an equilibrium (a
+        # nearly idle motion that could not be settled exactly), the robot rests
+        # at an offset: recovery is judged against that rest state, found by the
+        # same closed loop without pushes
         settle = simulate(
             robot, ctrl, eq.x, 5.0, SimulationOptions(rate=options.rate), plant=plant_of()
         )
@@ -390,6 +419,50 @@ def hold_run(
     if html is not None:
         files.append(_animation(robot, res, html))
     return replace(report, files=tuple(files)) if files else report
+
+
+def default_push(robot: ParallelRobot) -> tuple[float, str | None, tuple[float, float, float]]:
+    """The robot's default pushes: largest magnitude [N], frame (None: end effector), direction.
+
+    The YAML's ``push`` key wins; otherwise the magnitude is a tenth of the
+    robot's weight (:func:`parallel_lqr.scale.scaled_push`) and the direction
+    is :func:`horizontal_push_direction`.
+    """
+    given = robot.description.push
+    max_force = given.get("max_force", scaled_push(robot_scale(robot)))
+    frame = given.get("frame")
+    if "direction" in given:
+        return float(max_force), frame, tuple(given["direction"])
+    return float(max_force), frame, horizontal_push_direction(robot, frame)
+
+
+def horizontal_push_direction(
+    robot: ParallelRobot, frame: str | None = None
+) -> tuple[float, float, float]:
+    """The horizontal unit vector along which ``frame`` (default: the end effector) moves most.
+
+    Horizontal is perpendicular to gravity; the direction is the largest
+    singular direction of the frame's velocity over the tangent space at the
+    first pose, projected on the horizontal plane, so that a planar mechanism
+    is pushed in its plane, whatever its orientation.
+    """
+    q = robot.pose()
+    gravity = np.asarray(robot.description.gravity, dtype=float)
+    if np.linalg.norm(gravity) > 0:
+        plane = null_space(gravity[None, :] / np.linalg.norm(gravity))  # 3 x 2
+    else:
+        plane = np.eye(3)[:, :2]
+    fid = robot.end_effector if frame is None else robot.frame_id(frame)
+    pin.computeJointJacobians(robot.model, robot.data, q)
+    pin.updateFramePlacements(robot.model, robot.data)
+    jac = pin.getFrameJacobian(robot.model, robot.data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+    motion = plane.T @ jac @ null_space(robot.velocity_jacobian(q))
+    if motion.size == 0 or not np.any(motion):
+        return tuple(plane[:, 0].tolist())  # type: ignore[return-value]
+    left = np.linalg.svd(motion)[0][:, 0]
+    direction = plane @ left
+    direction = direction * np.sign(direction[np.argmax(np.abs(direction))])
+    return tuple(float(c) for c in direction)  # type: ignore[return-value]
 
 
 def _reference_state(reference: Trajectory, t: float, between: Any) -> np.ndarray:
@@ -520,8 +593,23 @@ def score_hold(
     final_tol: float = FINAL_TOL,
 ) -> dict[str, Any]:
     """Recovered / max error / final error / max action of a holding run, against ``x_ref``
-    (the final error must be under ``final_tol``)."""
-    err = joint_errors(robot, res.states, x_ref)
+    (the final error must be under ``final_tol``).
+
+    The error is the largest joint error over the joints that take no part in
+    idle motions (:func:`~parallel_lqr.idle.idle_joint_mask`): the controller
+    leaves idle motions alone, and the other joints fix the mechanism up to them.
+    """
+    keep = ~idle_joint_mask(robot)
+    if keep.all():
+        err = joint_errors(robot, res.states, x_ref)
+    else:
+        nq = robot.nq
+        err = np.array(
+            [
+                np.abs(pin.difference(robot.model, x_ref[:nq], x[:nq])[keep]).max()
+                for x in res.states
+            ]
+        )
     recovered = res.diverged_at is None and bool(err[-1] < final_tol)
     # before each next push (and at the end) the error must be back under RECOVERY_TOL
     for nxt in [*pushes[1:], None]:

@@ -168,7 +168,19 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=types.duration, default=30.0, help="run length [s] (30)")
     p.add_argument("--seed", type=types.seed, default=0, help="seed of the push magnitudes (0)")
     p.add_argument(
-        "--disturbance-max", type=types.force, default=15.0, help="pushes ~ U(-F, 0) N (15)"
+        "--disturbance-max",
+        type=types.force,
+        default=None,
+        help="pushes ~ U(-F, 0) N (default: the YAML's push.max_force, else a tenth of the "
+        "robot's weight)",
+    )
+    p.add_argument("--push-frame", help="frame the pushes act at (default: the end effector)")
+    p.add_argument(
+        "--push-direction",
+        type=types.bounded(-1e6, 1e6),
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="direction of the pushes (default: horizontal, where the push frame moves most)",
     )
     p.add_argument("--rate", type=types.rate, default=1000.0, help="controller rate [Hz] (1000)")
     p.add_argument("--controller", choices=["lqr", "ct", "both"], default="lqr")
@@ -628,6 +640,8 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             duration=args.duration,
             seed=args.seed,
             max_force=args.disturbance_max,
+            push_frame=args.push_frame,
+            push_direction=None if args.push_direction is None else tuple(args.push_direction),
             rate=args.rate,
             effort_limit=not args.no_effort_limit,
             mass_scale=args.mass_scale,
@@ -646,6 +660,8 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             duration=args.duration,
             seed=args.seed,
             max_force=args.disturbance_max,
+            push_frame=args.push_frame,
+            push_direction=None if args.push_direction is None else tuple(args.push_direction),
             rate=args.rate,
             controller=name,
             effort_limit=not args.no_effort_limit,

@@ -45,6 +45,7 @@ NATIVE_KEYS = {
     "poses": "mapping of pose name to {joint: value}",
     "end_effector": "frame where disturbances act and whose path is drawn",
     "weights": "default LQR weights {k_q, k_v, k_u}",
+    "push": "default pushes of stabilize {max_force, frame, direction}",
     "joint_types": "mapping of URDF joint name to spherical, universal_xy (..._zy, ...) or fixed",
     "sensors": "list of sensors {type: angle|velocity|position, joint|frame, noise, rate}",
 }
@@ -62,6 +63,7 @@ GEPETTO_JOINT_TYPES = {
 }
 CLOSURE_KEYS = ("name", "type", "frame_a", "offset_a", "frame_b", "offset_b")
 WEIGHT_KEYS = ("k_q", "k_v", "k_u")
+PUSH_KEYS = ("max_force", "frame", "direction")
 POSE_LONG_KEYS = ("joints", "preload")
 SENSOR_KEYS = {
     "type": "what is measured: angle or velocity (of a joint), position (of a frame)",
@@ -182,7 +184,12 @@ class RobotDescription:
         Frame where disturbances act by default, or ``None`` (the first
         closure's ``frame_a`` is used then).
     weights:
-        Default LQR weights ``k_q, k_v, k_u``.
+        The LQR weights the YAML gives (any of ``k_q, k_v, k_u``); the others
+        follow the robot's scale (:func:`parallel_lqr.lqr.default_weights`).
+    push:
+        The default pushes of ``stabilize`` the YAML gives: ``max_force`` [N],
+        ``frame``, ``direction`` (any of them); the others follow the robot's
+        scale (:func:`parallel_lqr.cases.default_push`).
     dialect:
         ``"native"`` or ``"gepetto"``.
     joint_types:
@@ -201,9 +208,8 @@ class RobotDescription:
     loop_closures: tuple[LoopClosureSpec, ...]
     poses: dict[str, PoseSpec] = field(default_factory=dict)
     end_effector: str | None = None
-    weights: dict[str, float] = field(
-        default_factory=lambda: {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
-    )
+    weights: dict[str, float] = field(default_factory=dict)
+    push: dict[str, Any] = field(default_factory=dict)
     dialect: str = "native"
     joint_types: dict[str, str] = field(default_factory=dict)
     sensors: tuple[SensorSpec, ...] = ()
@@ -414,7 +420,7 @@ def _common(
         raise RobotDescriptionError(
             path, "end_effector", f"expected a frame name, got {short(end_effector)}"
         )
-    weights = {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
+    weights: dict[str, float] = {}
     raw_weights = data.get("weights", {})
     if not isinstance(raw_weights, Mapping):
         raise RobotDescriptionError(
@@ -440,6 +446,7 @@ def _common(
         poses=poses,
         end_effector=end_effector,
         weights=weights,
+        push=_parse_push(path, data.get("push", {})),
         dialect=dialect,
         joint_types=dict(joint_types or {}),
         sensors=parse_sensors(path, data.get("sensors", [])),
@@ -563,6 +570,33 @@ def _parse_closure(path: Path, key: str, item: Any, index: int) -> LoopClosureSp
         offset_a=_vector(path, f"{key}.offset_a", item.get("offset_a", [0, 0, 0]), 3),  # type: ignore[arg-type]
         offset_b=_vector(path, f"{key}.offset_b", item.get("offset_b", [0, 0, 0]), 3),  # type: ignore[arg-type]
     )
+
+
+def _parse_push(path: Path, raw: Any) -> dict[str, Any]:
+    if not isinstance(raw, Mapping):
+        raise RobotDescriptionError(
+            path, "push", f"expected a mapping with keys {', '.join(PUSH_KEYS)}"
+        )
+    _check_keys(path, "push", raw, dict.fromkeys(PUSH_KEYS, ""))
+    out: dict[str, Any] = {}
+    if "max_force" in raw:
+        out["max_force"] = _number(path, "push.max_force", raw["max_force"])
+        if out["max_force"] <= 0:
+            raise RobotDescriptionError(
+                path, "push.max_force", f"expected a positive number, got {raw['max_force']!r}"
+            )
+    if "frame" in raw:
+        if not isinstance(raw["frame"], str) or not raw["frame"]:
+            raise RobotDescriptionError(
+                path, "push.frame", f"expected a frame name, got {raw['frame']!r}"
+            )
+        out["frame"] = raw["frame"]
+    if "direction" in raw:
+        direction = _vector(path, "push.direction", raw["direction"], 3)
+        if not any(direction):
+            raise RobotDescriptionError(path, "push.direction", "expected a non-zero vector")
+        out["direction"] = direction
+    return out
 
 
 def _parse_poses(path: Path, raw: Any) -> dict[str, PoseSpec]:

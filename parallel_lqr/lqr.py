@@ -9,6 +9,15 @@ the linearisation in them (Eqs. 20, 29)::
 is a proper LQR problem.  The law is u = u0 - K~ U^T (x - x0) (Eqs. 25, 35);
 both controllers store G = K~ U^T, so one evaluation costs one matrix-vector
 product (and a linear blend of two knots along a trajectory).
+
+Idle motions (:mod:`parallel_lqr.idle`: a rod spinning between two ball
+joints, a body between two coaxial revolutes) are uncontrollable marginal
+modes.  By default every controller here is designed on the remaining modes:
+U is then the part U_c of the tangent basis orthogonal to the idle
+displacements and velocities, the idle part U_i is kept in the result, and the
+poles of the full mechanism under the reduced law are reported.  The plant
+keeps its idle motions; the law does not act on them (U_c^T kills them to first
+order).  ``exclude_idle=False`` designs on the whole tangent space as before.
 """
 
 from __future__ import annotations
@@ -23,8 +32,10 @@ import scipy.linalg
 
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import ControllerError, NotStabilizableError, RobotDescriptionError
+from parallel_lqr.idle import find_idle_motions, split_tangent
 from parallel_lqr.joints import unit_label
 from parallel_lqr.linalg import numerical_rank
+from parallel_lqr.scale import robot_scale, scaled_weights
 from parallel_lqr.tangent import tangent_basis
 
 if TYPE_CHECKING:
@@ -40,6 +51,12 @@ smallest singular value of [A - lambda I, B] is below PBH_TOL * ||[A, B]||."""
 MARGINAL_TOL = 1e-9
 """Modes with real part above -MARGINAL_TOL count as unstable or marginal."""
 
+IDLE_NEUTRAL = 1e-3
+"""Idle modes whose eigenvalue is below this in magnitude [rad/s] are neutral:
+left out of the design (in 5 s they move by less than 0.5 %).  Faster idle
+modes (a spinning rod whose centre of mass is off its axis is a pendulum) are
+coupled to the rest by gravity or inertia and are controlled with the others."""
+
 
 # --------------------------------------------------------------------- weights
 def weights(
@@ -51,10 +68,9 @@ def weights(
     """Diagonal Q (2 nv x 2 nv) and R (nu x nu), Eqs. (36)-(37).
 
     Each weight is a number for every joint, or a mapping joint name -> weight
-    (joints left out weigh 0 in Q, 1 in R).  Defaults come from the robot's
-    description (``weights`` key), else k_q = 300, k_v = 10, k_u = 2.
+    (joints left out weigh 0 in Q, 1 in R).  Defaults: :func:`default_weights`.
     """
-    defaults = robot.description.weights
+    defaults = default_weights(robot)
     k_q = defaults["k_q"] if k_q is None else k_q
     k_v = defaults["k_v"] if k_v is None else k_v
     k_u = defaults["k_u"] if k_u is None else k_u
@@ -68,6 +84,14 @@ def weights(
     )
     r_diag = _per_name(k_u, robot.actuated_names, 1.0, "k_u")
     return np.diag(q_diag), np.diag(r_diag)
+
+
+def default_weights(robot: ParallelRobot) -> dict[str, float]:
+    """The robot's default k_q, k_v, k_u: its YAML ``weights``, else the paper's
+    weights rescaled to its size and weight (:func:`parallel_lqr.scale.scaled_weights`)."""
+    out = scaled_weights(robot_scale(robot))
+    out.update(robot.description.weights)
+    return out
 
 
 def _per_name(weight: Weight, names: tuple[str, ...], missing: float, what: str) -> np.ndarray:
@@ -122,8 +146,16 @@ class Stabilizability:
 
 
 def stabilizability(a: np.ndarray, b: np.ndarray, *, tol: float = PBH_TOL) -> Stabilizability:
-    """PBH rank test: rank [A - lambda I, B] = n for every unstable or marginal lambda."""
+    """PBH rank test: rank [A - lambda I, B] = n for every unstable or marginal lambda.
+
+    B is first scaled to the norm of A (a change of the units of u, which does
+    not change controllability), so that the relative tolerance means the same
+    for a 1e6 kg model, whose B is tiny, as for a 1 kg one.
+    """
     n = a.shape[0]
+    norm_a, norm_b = float(np.linalg.norm(a, 2)), float(np.linalg.norm(b, 2))
+    if norm_a > 0 and norm_b > 0:
+        b = b * (norm_a / norm_b)
     scale = max(1.0, float(np.linalg.norm(np.hstack([a, b]), 2)))
     eig = np.linalg.eigvals(a)
     modes = eig[eig.real >= -MARGINAL_TOL]
@@ -165,6 +197,18 @@ class LQRResult:
         Controller period for a discrete-time design, else None.
     stabilizability:
         The PBH report of (A~, B~).
+    U_idle:
+        Tangent directions of the idle motions left out of the design
+        (2 nv x 2 n_idle; no columns when there are none).
+    idle_poles:
+        Eigenvalues of the idle block U_i^T g_x U_i (continuous), or of its
+        zero-order-hold map (discrete): the law does not move them.
+    full_poles:
+        Eigenvalues of the whole tangent linearisation (controlled and idle
+        modes) under the law: the closed loop of the full mechanism.
+    n_coupled:
+        Idle tangent coordinates kept in the design (not neutral, see
+        :func:`split_linearization`).
     """
 
     K: np.ndarray
@@ -181,6 +225,10 @@ class LQRResult:
     u0: np.ndarray
     dt: float | None
     stabilizability: Stabilizability
+    U_idle: np.ndarray | None = None
+    idle_poles: np.ndarray | None = None
+    full_poles: np.ndarray | None = None
+    n_coupled: int = 0
 
 
 def tangent_linearization(
@@ -190,6 +238,80 @@ def tangent_linearization(
     lin = dynamics_of(robot).derivatives(x0, u0)
     u_basis = tangent_basis(robot.state_constraint_jacobian(x0)) if basis is None else basis
     return (*lin.in_basis(u_basis), u_basis)
+
+
+@dataclass(frozen=True)
+class SplitLinearization:
+    """The tangent linearisation at a fixed point, split into controlled and idle modes.
+
+    Attributes
+    ----------
+    A, B, U:
+        Controlled part: U_c^T g_x U_c, U_c^T g_u and U_c (2 nv x d_c).
+    A_full, B_full, U_full:
+        The whole tangent space, in the basis [U_c, U_i].
+    n_controlled:
+        d_c, the number of controlled tangent coordinates.
+    n_coupled:
+        How many of them are idle coordinates kept because their mode is not
+        neutral (:data:`IDLE_NEUTRAL`).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    U: np.ndarray
+    A_full: np.ndarray
+    B_full: np.ndarray
+    U_full: np.ndarray
+    n_controlled: int
+    n_coupled: int = 0
+
+    @property
+    def U_idle(self) -> np.ndarray:
+        return self.U_full[:, self.n_controlled :]
+
+
+def split_linearization(
+    robot: ParallelRobot,
+    x0: np.ndarray,
+    u0: np.ndarray,
+    *,
+    exclude_idle: bool = True,
+    keep: str = "unstable",
+) -> SplitLinearization:
+    """(A~, B~, U) on the modes left once the idle motions are set aside (Eq. 20).
+
+    ``keep`` says which idle modes stay in the controlled set: ``"unstable"``
+    (real part >= :data:`IDLE_NEUTRAL`: an inverted rod) or ``"coupled"``
+    (magnitude >= IDLE_NEUTRAL: a hanging rod's pendulum too).
+    """
+    if keep not in ("unstable", "coupled"):
+        raise ControllerError(f"keep must be 'unstable' or 'coupled', got {keep!r}")
+    lin = dynamics_of(robot).derivatives(x0, u0)
+    full = tangent_basis(robot.state_constraint_jacobian(x0))
+    if exclude_idle:
+        u_c, u_i = split_tangent(robot, x0, full)
+        full = np.hstack([u_c, u_i])
+    else:
+        u_c = full
+    a_full, b_full = lin.in_basis(full)
+    d = u_c.shape[1]
+    coupled = 0
+    if d < full.shape[1]:
+        # idle modes that must be controlled go back to the controlled set:
+        # the invariant subspace of the idle block for those eigenvalues
+        def chosen(re: float, im: float) -> bool:
+            return (re if keep == "unstable" else float(np.hypot(re, im))) >= IDLE_NEUTRAL
+
+        _, vec, coupled = scipy.linalg.schur(a_full[d:, d:], output="real", sort=chosen)
+        rot = scipy.linalg.block_diag(np.eye(d), vec)
+        full = full @ rot
+        a_full, b_full = rot.T @ a_full @ rot, rot.T @ b_full
+        d += coupled
+        u_c = full[:, :d]
+    return SplitLinearization(
+        a_full[:d, :d], b_full[:d], u_c, a_full, b_full, full, d, int(coupled)
+    )
 
 
 def _raise_not_stabilizable(report: Stabilizability, where: str, hint: str = "") -> None:
@@ -347,6 +469,10 @@ class FixedPointLQR:
     rate:
         Controller rate [Hz] for a discrete-time (zero-order hold) design;
         ``None`` for the continuous-time one.
+    exclude_idle:
+        Design on the modes left once the idle motions
+        (:mod:`parallel_lqr.idle`) are set aside (default); ``False`` keeps
+        every tangent direction.
 
     Raises
     ------
@@ -372,6 +498,7 @@ class FixedPointLQR:
         k_v: Weight | None = None,
         k_u: Weight | None = None,
         rate: float | None = None,
+        exclude_idle: bool = True,
     ) -> None:
         if u0 is None and hasattr(x0, "u"):
             x0, u0 = x0.x, x0.u  # an Equilibrium
@@ -385,7 +512,25 @@ class FixedPointLQR:
         )
         self.robot = robot
         check_fixed_point(robot, x0, u0, f"fixed-point LQR of {robot.name}")
-        a, b, u_basis = tangent_linearization(robot, x0, u0)
+        if rate is not None and rate <= 0:
+            raise ControllerError(f"rate must be positive, got {rate}")
+        # Idle modes left out: the neutral ones and the stable (hanging) ones.
+        # If the full mechanism is then unstable (a nearly idle motion that
+        # drags the rest), every non-neutral idle mode is controlled instead.
+        for keep in ("unstable", "coupled"):
+            self._design(robot, x0, u0, Q, R, rate, exclude_idle, keep)
+            full = self.result.full_poles
+            growth = full.real.max() if rate is None else (np.abs(full).max() - 1.0) * rate
+            if growth < IDLE_NEUTRAL or self.result.U_idle.shape[1] == 0:
+                break
+        self._x0, self._u0, self._g = x0, u0, self.result.G
+        self._vector = robot.nq == robot.nv
+        self._difference = robot.state_difference
+
+    def _design(self, robot, x0, u0, Q, R, rate, exclude_idle, keep) -> None:  # noqa: ANN001
+        split = split_linearization(robot, x0, u0, exclude_idle=exclude_idle, keep=keep)
+        a, b, u_basis = split.A, split.B, split.U
+        d = split.n_controlled
         q_t = u_basis.T @ Q @ u_basis
         report = stabilizability(a, b)
         if not report.stabilizable:
@@ -397,14 +542,14 @@ class FixedPointLQR:
             k = np.linalg.solve(R, b.T @ s)
             poles = np.linalg.eigvals(a - b @ k)
             dt = None
+            a_f, b_f = split.A_full, split.B_full
         else:
-            if rate <= 0:
-                raise ControllerError(f"rate must be positive, got {rate}")
             dt = 1.0 / rate
             ad, bd = zero_order_hold(a, b, dt)
             s = _riccati(ad, bd, q_t * dt, R * dt, f"discrete LQR of {robot.name}", discrete=True)
             k = np.linalg.solve(R * dt + bd.T @ s @ bd, bd.T @ s @ ad)
             poles = np.linalg.eigvals(ad - bd @ k)
+            a_f, b_f = zero_order_hold(split.A_full, split.B_full, dt)
         self.result = LQRResult(
             K=k,
             G=k @ u_basis.T,
@@ -420,16 +565,47 @@ class FixedPointLQR:
             u0=u0,
             dt=dt,
             stabilizability=report,
+            U_idle=split.U_idle,
+            idle_poles=np.linalg.eigvals(a_f[d:, d:]),
+            full_poles=np.linalg.eigvals(a_f - b_f @ _pad(k, a_f.shape[0])),
+            n_coupled=split.n_coupled,
         )
-        self._x0, self._u0, self._g = x0, u0, self.result.G
-        self._vector = robot.nq == robot.nv
-        self._difference = robot.state_difference
 
     def __call__(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
         """u = u0 - K~ U^T (x (-) x0)."""
         if self._vector:  # plain subtraction is x (-) x0 on a vector space
             return self._u0 - self._g @ (x - self._x0)
         return self._u0 - self._g @ self._difference(self._x0, x)
+
+
+def _pad(k: np.ndarray, n: int) -> np.ndarray:
+    """The gain [K, 0] on the full tangent coordinates (controlled first)."""
+    out = np.zeros((k.shape[0], n))
+    out[:, : k.shape[1]] = k
+    return out
+
+
+FAST_POLE_FRACTION = 0.1
+"""A continuous design whose fastest pole times the controller period exceeds
+this is replaced by the discrete one (:func:`sampled_fixed_point_lqr`)."""
+
+
+def sampled_fixed_point_lqr(
+    robot: ParallelRobot, eq: object, rate: float | None, **kwargs: object
+) -> FixedPointLQR:
+    """The fixed-point LQR for a controller sampled at ``rate`` [Hz].
+
+    The continuous design when its fastest closed-loop pole is slow against the
+    sampling (|lambda| / rate <= :data:`FAST_POLE_FRACTION`: the five-bar's
+    -25 rad/s at 1 kHz is 0.025), else the discrete (zero-order hold) design at
+    that rate, which is exact for a sampled controller however fast the poles: a
+    light foot or a stiff scale-aware weight puts continuous poles at thousands
+    of rad/s, which a 1 kHz loop cannot follow.
+    """
+    lqr = FixedPointLQR(robot, eq, **kwargs)  # type: ignore[arg-type]
+    if rate is None or np.abs(lqr.result.poles).max() <= FAST_POLE_FRACTION * rate:
+        return lqr
+    return FixedPointLQR(robot, eq, rate=rate, **kwargs)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -480,7 +656,9 @@ class TrajectoryLQRResult:
     final_holds: bool | None = None
 
 
-def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+def continuous_basis(
+    robot: ParallelRobot, reference: Trajectory, *, exclude_idle: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """Tangent bases U(t_k) continuous in time, and U_dot(t_k) from Eq. (33).
 
     At each knot the null space of F_x (from its SVD) is rotated onto the
@@ -489,25 +667,37 @@ def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.nd
     U_dot = -F_x^+ F_x_dot U, with F_x^+ from the same SVD and F_x_dot by
     central differences of F_x between neighbouring knots (one-sided at the
     ends), which the dense knots of a planned reference make accurate.
+
+    When the robot has idle motions and ``exclude_idle`` is set, U(t_k) is the
+    controlled part U_c of each knot's basis (:func:`~parallel_lqr.idle.split_tangent`),
+    aligned the same way; its derivative then also turns inside the tangent
+    space (the idle directions move), so U_dot is the central difference of the
+    aligned bases.
     """
     times = reference.times
     n_knots = times.size
-    nx, d = robot.ndx, robot.state_dim
+    nx, d_full = robot.ndx, robot.state_dim
+    from_idle = exclude_idle and robot_idle_dim(robot) > 0
+    d = d_full - 2 * robot_idle_dim(robot) if from_idle else d_full
     f_all = np.array([robot.state_constraint_jacobian(x) for x in reference.states])
     f_dot = np.gradient(f_all, times, axis=0)
     # every knot's SVD in one batched call; the rank must be the same at all of them
     left, sv, vt = np.linalg.svd(f_all)
     ranks = numerical_rank(sv)  # one per knot
-    bad = np.flatnonzero(nx - ranks != d)
+    bad = np.flatnonzero(nx - ranks != d_full)
     if bad.size:
         k = int(bad[0])
         raise ControllerError(
             f"F_x loses rank at t = {times[k]:.4g} s (tangent space of dimension "
-            f"{nx - int(ranks[k])}, expected {d}): the reference leaves the regular part of "
+            f"{nx - int(ranks[k])}, expected {d_full}): the reference leaves the regular part of "
             "the manifold"
         )
-    rank = nx - d
+    rank = nx - d_full
     null = np.swapaxes(vt[:, rank:], 1, 2)  # N_k (nx x d)
+    if from_idle:  # the controlled part of each knot's tangent space
+        null = np.array(
+            [split_tangent(robot, x, n)[0] for x, n in zip(reference.states, null, strict=True)]
+        )
     # Procrustes: U_k = N_k W_k with W_k the polar factor of N_k^T U_{k-1} = (N_k^T N_{k-1})
     # W_{k-1}; the polar factor of C W (W orthogonal) is polar(C) W, so W_k = P_k W_{k-1}
     # with P_k = polar(N_k^T N_{k-1}), all P_k from one batched SVD
@@ -523,7 +713,15 @@ def continuous_basis(robot: ParallelRobot, reference: Trajectory) -> tuple[np.nd
         left[:, :, :rank], 1, 2
     )
     ud_all = -(pinv @ (f_dot @ u_all))
+    if from_idle:
+        # U_c also turns inside the tangent space (the idle directions move)
+        ud_all = np.gradient(u_all, times, axis=0)
     return u_all, ud_all
+
+
+def robot_idle_dim(robot: ParallelRobot) -> int:
+    """Number of idle motions of the robot (:func:`~parallel_lqr.idle.find_idle_motions`)."""
+    return find_idle_motions(robot).dim
 
 
 class TrajectoryLQR:
@@ -538,9 +736,14 @@ class TrajectoryLQR:
     Q, R, k_q, k_v, k_u:
         Weights, as for :class:`FixedPointLQR`.
     S_final:
-        Terminal Riccati condition (d_X x d_X) in the final tangent basis.
-        Default: the fixed-point solution at the final state when that state
-        is a stabilizable equilibrium, else Q~(tf).
+        Terminal Riccati condition (d x d, d the number of controlled tangent
+        coordinates) in the final tangent basis.  Default: the fixed-point
+        solution at the final state when that state is a stabilizable
+        equilibrium, else Q~(tf).
+    exclude_idle:
+        Design on the modes left once the idle motions are set aside
+        (default), when they are all neutral at the start of the reference;
+        when some are coupled there, the design keeps every mode.
 
     Notes
     -----
@@ -561,6 +764,7 @@ class TrajectoryLQR:
         k_v: Weight | None = None,
         k_u: Weight | None = None,
         S_final: np.ndarray | None = None,
+        exclude_idle: bool = True,
     ) -> None:
         start = time.perf_counter()
         if reference.nx != robot.nx or reference.nu != robot.nu:
@@ -573,19 +777,26 @@ class TrajectoryLQR:
             q_default if Q is None else Q, r_default if R is None else R, robot.ndx, robot.nu
         )
         self.robot, self.reference = robot, reference
+        if exclude_idle and robot_idle_dim(robot) > 0:
+            # one choice for the whole reference, taken at its start: the idle
+            # motions are left out when they are all neutral there; when some
+            # are coupled (IDLE_NEUTRAL), every mode is controlled
+            first = split_linearization(robot, reference.states[0], reference.actions[0])
+            exclude_idle = first.n_coupled == 0
+        self.exclude_idle = exclude_idle
         for k in (0, -1):  # a held equilibrium at either end must be stabilizable
             x_k, u_k = reference.states[k], reference.actions[k]
             if np.linalg.norm(x_k[robot.nq :]) < 1e-9 and np.linalg.norm(
                 dynamics_of(robot).g(x_k, u_k)
             ) <= dynamics_of(robot).holding_tolerance(x_k):
-                a, b, _ = tangent_linearization(robot, x_k, u_k)
-                report = stabilizability(a, b)
+                split = split_linearization(robot, x_k, u_k, exclude_idle=exclude_idle)
+                report = stabilizability(split.A, split.B)
                 if not report.stabilizable:
                     where = f"trajectory LQR of {robot.name} (t = {reference.times[k]:g} s)"
                     _raise_not_stabilizable(report, where, _stabilizability_hint(robot, x_k, u_k))
         times = reference.times
-        n_knots, d = times.size, robot.state_dim
-        u_all, ud_all = continuous_basis(robot, reference)
+        u_all, ud_all = continuous_basis(robot, reference, exclude_idle=exclude_idle)
+        n_knots, d = times.size, u_all.shape[2]
         t_basis = time.perf_counter()
         ndx = robot.ndx
         g_x = np.empty((n_knots, ndx, ndx))
@@ -668,7 +879,7 @@ class TrajectoryLQR:
         at_rest = np.linalg.norm(x_f[robot.nq :]) < 1e-9
         if at_rest and np.linalg.norm(dynamics_of(robot).g(x_f, u_f)) < 1e-7:
             try:
-                fixed = FixedPointLQR(robot, x_f, u_f, q_full, r)
+                fixed = FixedPointLQR(robot, x_f, u_f, q_full, r, exclude_idle=self.exclude_idle)
             except NotStabilizableError:
                 return q_final
             # express the fixed-point solution in this reference's final basis

@@ -27,6 +27,7 @@ import numpy as np
 
 from parallel_lqr.dynamics import Equilibrium, dynamics_of
 from parallel_lqr.errors import NotStabilizableError
+from parallel_lqr.idle import rest_along_idle
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.simulation import Disturbance, SimulationOptions, simulate
 
@@ -53,6 +54,12 @@ def holding_equilibrium(
     robust default of :func:`choose_holding_action` (computed once per robot
     and pose by simulated pushes, then remembered here).
 
+    A named pose of a robot with nearly idle motions that gravity moves (a
+    rod whose centre of mass is off its spin axis) is first moved along them
+    to where gravity holds them (:func:`parallel_lqr.idle.rest_along_idle`):
+    no actuator can.  Exactly idle motions, and robots without any, keep
+    the pose as it is.
+
     Parameters
     ----------
     robot:
@@ -76,7 +83,7 @@ def holding_equilibrium(
     where = None
     if pose is None or isinstance(pose, str):
         name = pose or robot.default_pose_name()
-        q = robot.pose(name)
+        q = rest_along_idle(robot, robot.pose(name)).q
         where = f"pose {name!r}" if name is not None else "its zero configuration"
         if preload is None and name in robot.description.poses:
             preload = robot.description.poses[name].preload

@@ -6,11 +6,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from parallel_lqr.dynamics import EQUILIBRIUM_TOL, dynamics_of
 from parallel_lqr.errors import NotStabilizableError, ParallelLQRError
 from parallel_lqr.estimation import observability
-from parallel_lqr.lqr import FixedPointLQR, stabilizability, tangent_linearization
+from parallel_lqr.idle import find_idle_motions, rest_along_idle
+from parallel_lqr.lqr import FixedPointLQR, default_weights, split_linearization, stabilizability
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.registry import shipped_robots
 from parallel_lqr.robot import ParallelRobot, load_robot
@@ -53,7 +55,9 @@ def check_report(
         "actuators": dict(zip(robot.actuated_names, robot.actuator_units, strict=True)),
     }
     where = f"pose {name!r}" if name is not None else "its zero configuration"
-    eq_min = dynamics_of(robot).equilibrium(q, check=False)
+    report["idle"] = find_idle_motions(robot).as_dict()
+    # nearly idle rods that gravity moves are settled first, as holding_equilibrium does
+    eq_min = dynamics_of(robot).equilibrium(rest_along_idle(robot, q).q, check=False)
     equilibrium: dict[str, Any] = {
         "holds": eq_min.holds,
         "u0": eq_min.u_min.tolist() if eq_min.holds else None,
@@ -71,7 +75,7 @@ def check_report(
         report["effort"] = effort_report(robot, None)
         report["observability"] = None
         return report
-    report["lqr"] = lqr_report(robot, name if name is not None else q)
+    report["lqr"] = lqr_report(robot, name)
     report["effort"] = effort_report(robot, np.asarray(report["lqr"]["u0"]))
     report["observability"] = observability_report(robot, name if name is not None else q, sensors)
     return report
@@ -158,19 +162,40 @@ def observability_report(
 def lqr_report(robot: ParallelRobot, pose: str | np.ndarray) -> dict[str, Any]:
     """Poles of the tangent-space linearisation at the held pose, open and closed loop."""
     eq = holding_equilibrium(robot, pose)
-    a, b, _ = tangent_linearization(robot, eq.x, eq.u)
+    split = split_linearization(robot, eq.x, eq.u)
+    d = split.n_controlled
     out: dict[str, Any] = {
         "u0": eq.u.tolist(),
         "preload": eq.preload.tolist(),
-        "controllability_margin": stabilizability(a, b).margin,
-        "open_loop_poles": _pairs(np.linalg.eigvals(a)),
-        "weights": dict(robot.description.weights),
+        # nearly idle motions that gravity moves settle first (holding_equilibrium)
+        "moved_along_idle": float(
+            np.abs(
+                pin.difference(
+                    robot.model,
+                    robot.pose(pose) if not isinstance(pose, np.ndarray) else pose,
+                    eq.x[: robot.nq],
+                )
+            ).max()
+        ),
+        "controllability_margin": stabilizability(split.A, split.B).margin,
+        "open_loop_poles": _pairs(np.linalg.eigvals(split.A)),
+        "idle_poles": _pairs(np.linalg.eigvals(split.A_full[d:, d:])),
+        "coupled_idle_coordinates": split.n_coupled,
+        "weights": default_weights(robot),
     }
     try:
-        out["closed_loop_poles"] = _pairs(FixedPointLQR(robot, eq).result.poles)
+        result = FixedPointLQR(robot, eq).result
     except NotStabilizableError as exc:
         out["closed_loop_poles"] = None
         out["error"] = str(exc)
+        return out
+    # the split the design settled on (it may keep coupled idle modes)
+    out["controllability_margin"] = result.stabilizability.margin
+    out["open_loop_poles"] = _pairs(result.open_loop_poles)
+    out["idle_poles"] = _pairs(result.idle_poles)
+    out["coupled_idle_coordinates"] = result.n_coupled
+    out["closed_loop_poles"] = _pairs(result.poles)
+    out["full_closed_loop_max_real"] = float(result.full_poles.real.max())
     return out
 
 

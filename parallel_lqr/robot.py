@@ -6,19 +6,21 @@ F(x) = (Phi(q), J(q) v) = 0 the state manifold X (Eqs. 1-4).
 
 Constraint rows.  A point closure gives 3 equations, the world position of
 point a minus that of point b; a frame closure gives 6, the same 3 plus
-log3(R_a^T R_b).  Planar mechanisms closed by 3D points have rows that are
-identically zero, and any mechanism may have redundant rows, so the package
-never assumes independence: at load time the rank of Phi_q is found with an
-SVD (:func:`parallel_lqr.linalg.numerical_rank`) over random configurations and a
-rank-revealing (pivoted) QR selects that many independent rows.  Every
-quantity below uses the selected rows only.
+-R_a log3(R_a^T R_b), the relative rotation in world axes.  Planar mechanisms
+closed by 3D points have rows that are identically zero, and any mechanism may
+have redundant rows, so the package never assumes independence: at load time
+the rank of Phi_q is found with an SVD (:func:`parallel_lqr.linalg.numerical_rank`)
+over assembled configurations and a rank-revealing (pivoted) QR selects that
+many independent rows.  Every quantity below uses the selected rows only.
 
 Velocity rows.  J(q) is the relative velocity Jacobian of the closure points in
 world axes (linear rows, plus angular rows for frame closures).  For point
-closures J = Phi_q, exactly Eq. (10) of the paper.  For frame closures the
-angular rows of J and of Phi_q differ by an invertible 3x3 factor on the
-manifold, which defines the same manifold and tangent space; J is what the
-dynamics (and Pinocchio) use.
+closures J = Phi_q, exactly Eq. (10) of the paper.  For frame closures J and
+Phi_q are equal on the manifold (R_a = R_b there), row by row, because both
+express the rotation in world axes: the rows selected on Phi_q are then
+independent rows of J as well.  (With the rotation in a closure frame's own
+axes, a planar mechanism whose plane is not the world's xy plane kept the wrong
+angular row of J: Gepetto's 5bar_linkage lost its loop's rotation constraint.)
 
 Lie-group state.  With ball joints (Pinocchio's spherical joint: a unit
 quaternion, nq 4, nv 3) the configuration space is not a vector space, so
@@ -375,7 +377,11 @@ class ParallelRobot:
             ma, mb = self.data.oMf[c.frame_a], self.data.oMf[c.frame_b]
             out[c.rows[0] : c.rows[0] + 3] = ma.translation - mb.translation
             if c.size == 6:
-                out[c.rows[0] + 3 : c.rows[0] + 6] = pin.log3(ma.rotation.T @ mb.rotation)
+                # world axes, like the rows of J: a subset of the rows then
+                # means the same equations for Phi_q and for J
+                out[c.rows[0] + 3 : c.rows[0] + 6] = -ma.rotation @ pin.log3(
+                    ma.rotation.T @ mb.rotation
+                )
         return out
 
     def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
@@ -394,8 +400,11 @@ class ParallelRobot:
             if c.size == 6:
                 ra, rb = self.data.oMf[c.frame_a].rotation, self.data.oMf[c.frame_b].rotation
                 rel = ra.T @ rb
-                # d log3(R_a^T R_b) = Jlog3 (w_b - R_rel^T w_a), angular rates in local axes
-                out[r + 3 : r + 6] = pin.Jlog3(rel) @ (rb.T @ jb[3:] - rel.T @ ra.T @ ja[3:])
+                log = pin.log3(rel)
+                # d log3(R_a^T R_b) = Jlog3 (w_b - R_rel^T w_a), angular rates in local axes;
+                # d(-R_a log) = [R_a log]x w_a - R_a d log, in world axes
+                d_log = pin.Jlog3(rel) @ (rb.T @ jb[3:] - rel.T @ ra.T @ ja[3:])
+                out[r + 3 : r + 6] = pin.skew(ra @ log) @ ja[3:] - ra @ d_log
         return out
 
     def velocity_jacobian(self, q: np.ndarray) -> np.ndarray:
@@ -1075,7 +1084,31 @@ class ParallelRobot:
                     f"unknown frame {name!r}; frames are: {', '.join(valid)}",
                 )
             return int(self.model.getFrameId(name))
-        return self.closures[0].frame_a if self.closures else int(self.model.nframes - 1)
+        return self._default_end_effector()
+
+    def _default_end_effector(self) -> int:
+        """With no ``end_effector`` in the YAML: the frame whose name says it is one
+        (containing "effector", as Gepetto's models name it), else the frame
+        farthest from the world origin at the URDF zero configuration (the tip of
+        an arm, the foot of a leg).  Frames that close loops, or are named after
+        one (Gepetto's ``closedloop1_A_frame``), are not candidates."""
+        closing = {n for c in self.description.loop_closures for n in (c.frame_a, c.frame_b)}
+        frames = [
+            (i, f)
+            for i, f in enumerate(self.model.frames)
+            if i > 0
+            and not f.name.startswith("closure:")
+            and not any(f.name.startswith(name) for name in closing)
+            and f.name != "universe"
+        ]
+        named = [i for i, f in frames if "effector" in f.name.lower()]
+        if named:
+            return named[0]
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, pin.neutral(self.model))
+        # ties (a joint and its link at one point) go to the later frame, the link
+        distance = {i: round(float(np.linalg.norm(data.oMf[i].translation)), 9) for i, _ in frames}
+        return max(frames, key=lambda item: (distance[item[0]], item[0]))[0]
 
     def __repr__(self) -> str:
         return (

@@ -99,7 +99,9 @@ def paper_disturbances(
     Parameters
     ----------
     duration:
-        Length of the run [s]; windows that would not end before it are left out.
+        Length of the run [s]; a push is scheduled only if the run goes on for
+        ``period / 2`` after it starts (as long as the quiet time before the
+        first), so that every push can be recovered from before the end.
     seed:
         Seed of the random magnitudes.
     first:
@@ -112,7 +114,7 @@ def paper_disturbances(
     out = []
     d = np.asarray(direction, dtype=float)
     d = d / np.linalg.norm(d)
-    while start + width <= duration:
+    while start + max(width, period / 2) <= duration:
         magnitude = rng.uniform(-max_force, 0.0)
         out.append(Disturbance(float(start), width, tuple((magnitude * d).tolist()), frame))
         start += period

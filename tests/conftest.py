@@ -230,3 +230,30 @@ def five_bar_sideways(tmp_path_factory) -> Path:
 def five_bar_effort_one(tmp_path_factory) -> Path:
     """The five-bar whose URDF says effort="1" for every joint (a placeholder)."""
     return make_five_bar_variant(tmp_path_factory.mktemp("effort_one"), effort="1")
+
+
+DATA = ROOT / "tests" / "data"
+
+
+@pytest.fixture(scope="session")
+def coaxial_five_bar() -> ParallelRobot:
+    """The five-bar with its tip hinge as a body between two coaxial revolutes (one idle motion)."""
+    return load_robot(DATA / "coaxial_five_bar.yaml")
+
+
+@pytest.fixture(scope="session")
+def rssr_rod() -> ParallelRobot:
+    """A spatial RSSR linkage whose rod, between two ball joints, spins idly."""
+    return load_robot(DATA / "rssr_rod.yaml")
+
+
+@pytest.fixture(scope="session")
+def rssr_rod_offset() -> ParallelRobot:
+    """The RSSR linkage with the rod's centre of mass off its axis: a nearly idle spin."""
+    return load_robot(DATA / "rssr_rod_offset.yaml")
+
+
+@pytest.fixture(scope="session")
+def ball_five_bar() -> ParallelRobot:
+    """The five-bar with its left elbow a ball joint: the left forearm spins idly."""
+    return load_robot(DATA / "ball_five_bar.yaml")

@@ -285,7 +285,14 @@ def test_the_idle_spin_of_a_rod_between_two_balls_is_refused_by_the_pbh_test(bal
     from parallel_lqr import NotStabilizableError
 
     with pytest.raises(NotStabilizableError, match="cannot reach them"):
-        FixedPointLQR(ball, holding_equilibrium(ball, "home"))
+        FixedPointLQR(ball, holding_equilibrium(ball, "home"), exclude_idle=False)
+
+
+def test_the_lqr_on_the_modes_other_than_the_idle_spin_is_stable(ball):
+    result = FixedPointLQR(ball, holding_equilibrium(ball, "home")).result
+    assert result.U.shape[1] == ball.state_dim - 2
+    assert np.all(result.poles.real < 0)
+    assert np.abs(result.idle_poles).max() < 1e-6
 
 
 def test_fixed_point_lqr_on_a_ball_joint_robot_is_stable_and_acts_on_x_minus_x0(coupled):

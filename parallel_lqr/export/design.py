@@ -11,7 +11,7 @@ import numpy as np
 from parallel_lqr.errors import ControllerError
 from parallel_lqr.export.build import CExport, write_c
 from parallel_lqr.export.law import exported_law
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, Weight
+from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, Weight, default_weights
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import ParallelRobot
 from parallel_lqr.trajectory import Trajectory
@@ -19,7 +19,7 @@ from parallel_lqr.version import __version__
 
 
 def _weights_text(robot: ParallelRobot, k_q: Any, k_v: Any, k_u: Any) -> str:
-    defaults = robot.description.weights
+    defaults = default_weights(robot)
     parts = []
     for name, value in (("k_q", k_q), ("k_v", k_v), ("k_u", k_u)):
         value = defaults[name] if value is None else value

@@ -33,3 +33,5 @@ poses:
   standing: {left-roll-op: 0.0, left-yaw-op: 0.0, left-pitch-op: 0.0, left-knee-op: 0.0,
              left-shin-tarsus-joint: 0.0, left-achilles-spring-joint: 0.0,
              left-foot-op: -1.1, left-tarsus-crank-joint: -1.099966, left-crank-rod-joint: 1.099958}
+# The paper's weights, with which this robot was tested (not the scale-aware defaults)
+weights: {k_q: 300.0, k_v: 10.0, k_u: 2.0}

@@ -42,3 +42,5 @@ poses:
          leg1_motor: 0.416298, leg1_elbow_u: 1.913849, leg1_elbow_v: 0.0,
          leg2_motor: 0.416298, leg2_elbow_u: 1.913849, leg2_elbow_v: 0.0,
          leg3_motor: 0.416298, leg3_elbow_u: 1.913849, leg3_elbow_v: 0.0}
+# The paper's weights, with which this robot was tested (not the scale-aware defaults)
+weights: {k_q: 300.0, k_v: 10.0, k_u: 2.0}

@@ -8,3 +8,5 @@ loop_closures: []
 poses:
   # the balance point of the unactuated shoulder (its centre of mass is slightly off-axis)
   upright: {joint1: 7.596283915958534e-06, joint2: 0.0}
+# The paper's weights, with which this robot was tested (not the scale-aware defaults)
+weights: {k_q: 300.0, k_v: 10.0, k_u: 2.0}

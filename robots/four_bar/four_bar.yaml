@@ -20,3 +20,5 @@ poses:
   # point, (0.181, 0.437) m, above the ground pivots. An equilibrium with zero crank torque,
   # and unstable: without control the linkage falls away from it (d2V/dcrank2 = -1.56 J/rad^2).
   upright: {crank: 1.511043, coupler: -1.101120, rocker: 1.644564}
+# The paper's weights, with which this robot was tested (not the scale-aware defaults)
+weights: {k_q: 300.0, k_v: 10.0, k_u: 2.0}

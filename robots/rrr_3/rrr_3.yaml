@@ -26,3 +26,5 @@ poses:
   # elbow on the counter-clockwise side of its leg.
   home: {leg1_base: 2.498092, leg1_elbow: -1.854590, leg1_platform: -0.643501,
          leg2_base: -1.690699, leg2_elbow: -1.854590, leg3_base: 0.403696, leg3_elbow: -1.854590}
+# The paper's weights, with which this robot was tested (not the scale-aware defaults)
+weights: {k_q: 300.0, k_v: 10.0, k_u: 2.0}
