@@ -442,7 +442,8 @@ class ParallelRobot:
             vb = pin.getFrameVelocity(model, data, fb, LWA)
             full[r : r + 3] = ma.translation - mb.translation
             if c.size == 6:
-                full[r + 3 : r + 6] = pin.log3(ma.rotation.T @ mb.rotation)
+                # world axes, as in _residual_full
+                full[r + 3 : r + 6] = -ma.rotation @ pin.log3(ma.rotation.T @ mb.rotation)
                 full[nc + r : nc + r + 6] = (va - vb).vector
             else:
                 full[nc + r : nc + r + 3] = va.linear - vb.linear
