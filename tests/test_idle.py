@@ -214,3 +214,24 @@ def test_planar_reference_controlled_poles_equal_the_planar_five_bars(
         np.sort_complex(ball.open_loop_poles), np.sort_complex(planar.open_loop_poles), atol=1e-6
     )
     assert np.abs(ball.idle_poles).max() < 1e-6
+
+
+def test_locking_one_coaxial_hinge_removes_the_idle_motion(tmp_path):
+    import shutil
+
+    import yaml
+
+    from parallel_lqr import load_robot
+
+    from .conftest import DATA
+
+    data = yaml.safe_load((DATA / "coaxial_five_bar.yaml").read_text())
+    data["joint_types"] = {"hinge_right": "fixed"}
+    del data["poses"]["home"]["hinge_right"]
+    shutil.copy(DATA / "coaxial_five_bar.urdf", tmp_path / "coaxial_five_bar.urdf")
+    (tmp_path / "locked.yaml").write_text(yaml.safe_dump(data))
+    locked = load_robot(tmp_path / "locked.yaml")
+    assert find_idle_motions(locked).dim == 0
+    # nothing is left out, and the whole tangent space is stabilizable
+    result = FixedPointLQR(locked, holding_equilibrium(locked), exclude_idle=False).result
+    assert result.poles.real.max() < 0 and result.U.shape[1] == locked.state_dim
