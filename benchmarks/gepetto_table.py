@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from parallel_lqr.cases import HoldOptions, default_push, hold_pose
+from parallel_lqr.cases import HoldOptions, default_push, hold_run
 from parallel_lqr.errors import ParallelLQRError
 from parallel_lqr.report import check_report
 from parallel_lqr.robot import load_robot
@@ -79,7 +79,7 @@ def robot_row(yaml_path: Path, duration: float) -> dict[str, Any]:
     row["push"] = max_force
     row["push_frame"] = frame or robot.model.frames[robot.end_effector].name
     try:
-        _, hold = hold_pose(robot, HoldOptions(duration=duration, effort_limit=False))
+        hold = hold_run(robot, HoldOptions(duration=duration, effort_limit=False)).to_dict()
     except ParallelLQRError as exc:
         row["error"] = str(exc)
         return row

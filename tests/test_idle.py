@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from parallel_lqr import NotStabilizableError
-from parallel_lqr.cases import HoldOptions, hold_pose
+from parallel_lqr.cases import HoldOptions, hold_run
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.idle import find_idle_motions, idle_velocities, rest_along_idle, split_tangent
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
@@ -190,7 +190,8 @@ def test_trajectory_lqr_on_a_held_equilibrium_gives_the_fixed_point_gain(coaxial
 def test_closed_loop_on_the_full_mechanism_recovers_from_a_push(name, request):
     robot = request.getfixturevalue(name)
     force = 5.0 if name.endswith("five_bar") else 0.5
-    _, report = hold_pose(robot, HoldOptions(duration=5.0, max_force=force, effort_limit=False))
+    report = hold_run(robot, HoldOptions(duration=5.0, max_force=force, effort_limit=False))
+    report = report.to_dict()
     assert report["recovered"], report
     assert report["max_error"] > 1e-4  # the push did move the mechanism
 

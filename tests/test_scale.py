@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from parallel_lqr import ControllerError, RobotDescriptionError, load_robot
-from parallel_lqr.cases import HoldOptions, default_push, hold_pose, horizontal_push_direction
+from parallel_lqr.cases import HoldOptions, default_push, hold_run, horizontal_push_direction
 from parallel_lqr.lqr import default_weights, sampled_fixed_point_lqr
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.scale import RobotScale, robot_scale, scaled_push, scaled_weights
@@ -147,7 +147,7 @@ def test_bad_push_options_exit_2_without_traceback(tmp_path, extra, message):
 
 def test_a_zero_push_direction_is_refused_from_python(rssr_rod):
     with pytest.raises(ControllerError, match="non-zero vector"):
-        hold_pose(rssr_rod, HoldOptions(duration=1.0, push_direction=(0.0, 0.0, 0.0)))
+        hold_run(rssr_rod, HoldOptions(duration=1.0, push_direction=(0.0, 0.0, 0.0)))
 
 
 def test_a_controller_too_fast_for_its_rate_is_designed_in_discrete_time(rssr_rod):
