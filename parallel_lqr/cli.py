@@ -555,6 +555,15 @@ def _cmd_check(args: argparse.Namespace) -> int:
         f"singularity      {report['singularity_measure']:.3g}"
         " (smallest singular value of Phi_r; 0 at a forward singularity)"
     )
+    idle = report["idle"]
+    if idle["dim"]:
+        print(
+            f"idle motions     {idle['dim']} (left out of the controller; coupling "
+            f"{idle['coupling']:.2g})\n  joints         {', '.join(idle['joints'])}\n"
+            f"  bodies         {', '.join(idle['bodies'])}"
+        )
+    else:
+        print("idle motions     none")
     u_units = list(units["actuators"].values())
     eq = report["equilibrium"]
     if not eq["holds"]:
@@ -575,6 +584,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
         )
     print(f"controllability  margin {lqr['controllability_margin']:.3g} (PBH, relative)")
     print(f"open-loop poles  {_poles(lqr['open_loop_poles'])}")
+    if idle["dim"]:
+        print(f"idle poles       {_poles(lqr['idle_poles'])}")
     if lqr["closed_loop_poles"] is None:
         print(f"closed loop      {lqr['error']}")
     else:

@@ -781,7 +781,9 @@ class TrajectoryLQR:
             # one choice for the whole reference, taken at its start: the idle
             # motions are left out when they are all neutral there; when some
             # are coupled (IDLE_NEUTRAL), every mode is controlled
-            first = split_linearization(robot, reference.states[0], reference.actions[0])
+            first = split_linearization(
+                robot, reference.states[0], reference.actions[0], keep="coupled"
+            )
             exclude_idle = first.n_coupled == 0
         self.exclude_idle = exclude_idle
         for k in (0, -1):  # a held equilibrium at either end must be stabilizable

@@ -9,9 +9,10 @@ without tuning.  Its scales are
   9.81 m/s^2 without gravity).
 
 The paper's weights k_q = 300, k_v = 10, k_u = 2 were chosen for the five-bar
-(m = 3 kg, L = 1.873 m).  Keeping k_u, the default weights of another robot are
-those weights rescaled so that its LQR problem, written in its own units of
-torque (tau) and time (T), is the five-bar's::
+(m = 3 kg, L = 1.873 m), and the rule gives it exactly those.  Keeping k_u,
+the default weights of another robot are those weights rescaled so that its
+LQR problem, written in its own units of torque (tau) and time (T), is the
+five-bar's::
 
     k_q = 300 (tau / tau_5)^2,    k_v = 10 (tau / tau_5)^2 (T / T_5)^2,    k_u = 2
 
@@ -19,7 +20,7 @@ torque (tau) and time (T), is the five-bar's::
 the cost on the torque times the time it acts).  The default largest push of
 ``stabilize`` is a tenth of the robot's weight, 0.1 m g.  (The paper's case A
 pushes the five-bar with up to half its weight, 15 N, at a forward singularity:
-a stress test, which the five-bar's YAML states explicitly.)  The YAML's
+a stress test, which the five-bar's YAML states explicitly as its ``push``.)  The YAML's
 ``weights`` and ``push`` keys override both.
 """
 
@@ -38,8 +39,9 @@ if TYPE_CHECKING:
 REFERENCE_MASS = 3.0
 """Mass of the five-bar, the robot the paper's weights were tuned on [kg]."""
 
-REFERENCE_SIZE = 1.873
-"""Size of the five-bar at its first pose (joint origins) [m]."""
+REFERENCE_SIZE = 1.8733027932175448
+"""Size of the five-bar at its first pose (joint origins, :func:`robot_size`) [m],
+to the last digit, so that the rule gives the five-bar the paper's weights exactly."""
 
 REFERENCE_WEIGHTS = {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
 """The paper's weights, on the five-bar."""

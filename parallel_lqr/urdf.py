@@ -12,8 +12,8 @@ with Python's XML parser:
   kinematic cycle: loops belong in the YAML's ``loop_closures``);
 * numbers: every origin, axis and limit finite; lower <= upper; effort and
   velocity limits non-negative;
-* inertials: mass positive and finite [kg]; the rotational inertia [kg m^2]
-  positive definite and satisfying the triangle inequality
+* inertials: mass non-negative and finite [kg]; the rotational inertia [kg m^2]
+  positive semi-definite (0 for a point mass) and satisfying the triangle inequality
   (I1 + I2 >= I3 for its principal moments), as any physical body does;
 * axes: non-zero, so they can be normalised.
 

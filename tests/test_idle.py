@@ -236,3 +236,23 @@ def test_locking_one_coaxial_hinge_removes_the_idle_motion(tmp_path):
     # nothing is left out, and the whole tangent space is stabilizable
     result = FixedPointLQR(locked, holding_equilibrium(locked), exclude_idle=False).result
     assert result.poles.real.max() < 0 and result.U.shape[1] == locked.state_dim
+
+
+def test_a_point_mass_link_loads(tmp_path):
+    # CAD exports (Gepetto's models) write frames as point masses: inertia 0
+    import shutil
+
+    from parallel_lqr import load_robot
+
+    from .conftest import DATA
+
+    urdf = (DATA / "rssr_rod.urdf").read_text()
+    urdf = urdf.replace(
+        '<inertia ixx="1e-07" ixy="0" ixz="0" iyy="1e-07" iyz="0" izz="1e-07"/>',
+        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+        1,
+    )
+    (tmp_path / "rssr_rod.urdf").write_text(urdf)
+    shutil.copy(DATA / "rssr_rod.yaml", tmp_path / "rssr_rod.yaml")
+    robot = load_robot(tmp_path / "rssr_rod.yaml")
+    assert find_idle_motions(robot).dim == 1

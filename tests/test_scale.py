@@ -24,12 +24,12 @@ def test_the_rule_gives_the_five_bar_the_papers_weights_and_push():
     five_bar = load_robot(FIVE_BAR)
     scale = robot_scale(five_bar)
     assert scale.mass == pytest.approx(3.0) and scale.size == pytest.approx(1.873, abs=1e-3)
-    rule = scaled_weights(scale)
-    assert rule["k_q"] == pytest.approx(300.0, rel=2e-3)
-    assert rule["k_v"] == pytest.approx(10.0, rel=2e-3) and rule["k_u"] == 2.0
-    assert scaled_push(scale) == pytest.approx(0.1 * 3.0 * 9.81)
-    # and its YAML states them, so case A does not depend on the rule
+    # exactly: case A and case B keep their figures
+    assert scaled_weights(scale) == {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
+    assert five_bar.description.weights == {}  # from the rule, not from the YAML
     assert default_weights(five_bar) == {"k_q": 300.0, "k_v": 10.0, "k_u": 2.0}
+    assert scaled_push(scale) == pytest.approx(0.1 * 3.0 * 9.81)
+    # its YAML states the paper's push, half its weight
     assert default_push(five_bar) == (15.0, None, (1.0, 0.0, 0.0))
 
 

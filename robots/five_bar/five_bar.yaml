@@ -25,8 +25,7 @@ poses:
   upright:
     joints: {q1: 1.2829793788484856, q2: 0.287816947946411, q5: 1.8586132747413076, q4: -0.287816947946411}
     preload: 100.45
-# The paper's weights and case A pushes, stated explicitly: the scale-aware
-# defaults (parallel_lqr.scale) were normalised on this robot and give about
-# the same, but case A and case B do not depend on that rule.
-weights: {k_q: 300.0, k_v: 10.0, k_u: 2.0}
+# The paper's case A pushes (up to half the robot's weight, along +x); the
+# scale-aware weights (parallel_lqr.scale) are normalised on this robot and give
+# it the paper's k_q = 300, k_v = 10, k_u = 2 exactly.
 push: {max_force: 15.0, direction: [1.0, 0.0, 0.0]}
