@@ -51,6 +51,12 @@ smallest singular value of [A - lambda I, B] is below PBH_TOL * ||[A, B]||."""
 MARGINAL_TOL = 1e-9
 """Modes with real part above -MARGINAL_TOL count as unstable or marginal."""
 
+IDLE_CONTROL_MARGIN = 2e-3
+"""A stable, non-neutral idle mode (a hanging rod's pendulum) is controlled when
+its relative PBH margin is at least this (a rod coupled to a crank by design:
+6.9e-3), and left out when it is weakly controllable (Gepetto's talos_like and
+wl16_like rods, 10 g on a 13 kg leg: 3.5e-4 to 6.5e-4)."""
+
 IDLE_NEUTRAL = 1e-3
 """Idle modes whose eigenvalue is below this in magnitude [rad/s] are neutral:
 left out of the design (in 5 s they move by less than 0.5 %).  Faster idle
@@ -282,8 +288,10 @@ def split_linearization(
     """(A~, B~, U) on the modes left once the idle motions are set aside (Eq. 20).
 
     ``keep`` says which idle modes stay in the controlled set: ``"unstable"``
-    (real part >= :data:`IDLE_NEUTRAL`: an inverted rod) or ``"coupled"``
-    (magnitude >= IDLE_NEUTRAL: a hanging rod's pendulum too).
+    (real part >= :data:`IDLE_NEUTRAL`: an inverted rod; and stable modes with
+    magnitude >= IDLE_NEUTRAL that are well controllable, PBH margin >=
+    :data:`IDLE_CONTROL_MARGIN`) or ``"coupled"`` (every mode of magnitude >=
+    IDLE_NEUTRAL: a weakly controllable hanging rod's pendulum too).
     """
     if keep not in ("unstable", "coupled"):
         raise ControllerError(f"keep must be 'unstable' or 'coupled', got {keep!r}")
@@ -300,8 +308,15 @@ def split_linearization(
     if d < full.shape[1]:
         # idle modes that must be controlled go back to the controlled set:
         # the invariant subspace of the idle block for those eigenvalues
+        idle_eigs = np.linalg.eigvals(a_full[d:, d:])
+        controllable = _pbh_margins(a_full, b_full, idle_eigs) >= IDLE_CONTROL_MARGIN
+
         def chosen(re: float, im: float) -> bool:
-            return (re if keep == "unstable" else float(np.hypot(re, im))) >= IDLE_NEUTRAL
+            size = float(np.hypot(re, im))
+            if keep == "coupled" or re >= IDLE_NEUTRAL:
+                return size >= IDLE_NEUTRAL
+            near = int(np.argmin(np.abs(idle_eigs - complex(re, im))))
+            return size >= IDLE_NEUTRAL and bool(controllable[near])
 
         _, vec, coupled = scipy.linalg.schur(a_full[d:, d:], output="real", sort=chosen)
         rot = scipy.linalg.block_diag(np.eye(d), vec)
@@ -311,6 +326,21 @@ def split_linearization(
         u_c = full[:, :d]
     return SplitLinearization(
         a_full[:d, :d], b_full[:d], u_c, a_full, b_full, full, d, int(coupled)
+    )
+
+
+def _pbh_margins(a: np.ndarray, b: np.ndarray, modes: np.ndarray) -> np.ndarray:
+    """Relative PBH margin of each of ``modes`` (B scaled to A, as in :func:`stabilizability`)."""
+    norm_a, norm_b = float(np.linalg.norm(a, 2)), float(np.linalg.norm(b, 2))
+    if norm_a > 0 and norm_b > 0:
+        b = b * (norm_a / norm_b)
+    scale = max(1.0, float(np.linalg.norm(np.hstack([a, b]), 2)))
+    eye = np.eye(a.shape[0])
+    return np.array(
+        [
+            np.linalg.svd(np.hstack([a - lam * eye, b]), compute_uv=False)[-1] / scale
+            for lam in modes
+        ]
     )
 
 
@@ -742,8 +772,8 @@ class TrajectoryLQR:
         equilibrium, else Q~(tf).
     exclude_idle:
         Design on the modes left once the idle motions are set aside
-        (default), when they are all neutral at the start of the reference;
-        when some are coupled there, the design keeps every mode.
+        (default), when the rule of :func:`split_linearization` leaves all of
+        them out at the start of the reference; otherwise every mode is kept.
 
     Notes
     -----
@@ -781,9 +811,7 @@ class TrajectoryLQR:
             # one choice for the whole reference, taken at its start: the idle
             # motions are left out when they are all neutral there; when some
             # are coupled (IDLE_NEUTRAL), every mode is controlled
-            first = split_linearization(
-                robot, reference.states[0], reference.actions[0], keep="coupled"
-            )
+            first = split_linearization(robot, reference.states[0], reference.actions[0])
             exclude_idle = first.n_coupled == 0
         self.exclude_idle = exclude_idle
         for k in (0, -1):  # a held equilibrium at either end must be stabilizable

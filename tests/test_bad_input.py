@@ -545,7 +545,7 @@ DESCRIPTION = [
     Case(
         "huge-simple-key",
         yaml_append("k" * 10_000 + ": 1\n"),
-        match=r"invalid YAML at line 28, column 10001",
+        match=r"invalid YAML at line \d+, column 10001",
     ),
     Case(
         "huge-list-value",

@@ -123,15 +123,27 @@ def test_the_controlled_poles_match_the_planar_five_bar_without_the_pucks(
     assert a.poles.size == b.poles.size == 4
 
 
-def test_a_hanging_nearly_idle_rod_is_left_out_and_the_full_loop_is_stable(rssr_rod_offset):
+def test_a_hanging_rod_coupled_well_enough_is_controlled(rssr_rod_offset):
     robot = rssr_rod_offset
     assert find_idle_motions(robot).dim == 1
     report = check_report(robot)["lqr"]
-    # a pendulum: its centre of mass hangs below the spin axis
-    assert report["coupled_idle_coordinates"] == 0
-    assert all(abs(re) < 1e-6 and abs(im) > 1 for re, im in report["idle_poles"])
+    # a pendulum (its centre of mass hangs below the spin axis), PBH margin 2.6e-3
+    assert report["coupled_idle_coordinates"] == 2 and report["idle_poles"] == []
     assert max(p[0] for p in report["closed_loop_poles"]) < 0
-    assert report["full_closed_loop_max_real"] < 0  # the coupling damps it a little
+    assert report["full_closed_loop_max_real"] < 0
+
+
+def test_a_weakly_controllable_hanging_rod_is_left_out_and_the_full_loop_is_stable(
+    rssr_rod_offset, monkeypatch
+):
+    import parallel_lqr.lqr as lqr_module
+
+    monkeypatch.setattr(lqr_module, "IDLE_CONTROL_MARGIN", 1.0)  # every rod counts as weak
+    result = FixedPointLQR(rssr_rod_offset, holding_equilibrium(rssr_rod_offset)).result
+    assert result.n_coupled == 0
+    assert all(abs(p.real) < 1e-6 and abs(p.imag) > 1 for p in result.idle_poles)
+    assert result.poles.real.max() < 0
+    assert result.full_poles.real.max() < 0  # the coupling damps the rod a little
 
 
 def test_a_rod_off_its_rest_is_settled_along_its_spin_before_it_is_held(rssr_rod_offset):
