@@ -808,9 +808,9 @@ class TrajectoryLQR:
         )
         self.robot, self.reference = robot, reference
         if exclude_idle and robot_idle_dim(robot) > 0:
-            # one choice for the whole reference, taken at its start: the idle
-            # motions are left out when they are all neutral there; when some
-            # are coupled (IDLE_NEUTRAL), every mode is controlled
+            # one choice for the whole reference, taken at its start with the
+            # rule of split_linearization: the idle motions are left out when
+            # none would be controlled there; otherwise every mode is controlled
             first = split_linearization(robot, reference.states[0], reference.actions[0])
             exclude_idle = first.n_coupled == 0
         self.exclude_idle = exclude_idle
