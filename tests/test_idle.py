@@ -152,7 +152,7 @@ def test_a_rod_off_its_rest_is_settled_along_its_spin_before_it_is_held(rssr_rod
     spin = robot.model.joints[robot.model.getJointId("ball_a_x")].idx_q
     q[spin] += 1.0  # the centre of mass no longer below the axis
     q = robot.project_configuration(q)
-    assert dynamics_of(robot).equilibrium(q).residual > 1.0  # no actuator can hold this
+    assert dynamics_of(robot).equilibrium(q, check=False).residual > 1.0  # no actuator can
     rest = rest_along_idle(robot, q)
     assert rest.moved > 0.5 and rest.torque < 1e-9
     assert dynamics_of(robot).equilibrium(rest.q).residual < 1e-6
@@ -180,7 +180,7 @@ def test_holding_equilibrium_hangs_a_nearly_idle_rod_before_holding_it(tmp_path)
     shutil.copy(DATA / "rssr_rod_offset.urdf", tmp_path / "rssr_rod_offset.urdf")
     (tmp_path / "r.yaml").write_text(yaml.safe_dump(data))
     robot = load_robot(tmp_path / "r.yaml")
-    assert dynamics_of(robot).equilibrium(robot.pose("home")).residual > 1.0
+    assert dynamics_of(robot).equilibrium(robot.pose("home"), check=False).residual > 1.0
     eq = holding_equilibrium(robot, "home")
     assert eq.residual < 1e-6
 
