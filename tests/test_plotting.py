@@ -84,7 +84,7 @@ def test_case_a_figure_keeps_joint_colours_draws_the_limit_and_ct_request(tmp_pa
     from parallel_lqr.plotting import plot_errors
 
     robot = load_robot("five_bar")
-    report = hold_run(robot, HoldOptions(duration=2.0, controller="ct"))
+    report = hold_run(robot, HoldOptions(duration=3.0, controller="ct"))  # one push, at 1.5 s
     eq_x = report.result.states[0]
     fig = plot_errors(report.result, eq_x, effort_limit=robot.effort_limits())
     errors, actions = fig.axes
