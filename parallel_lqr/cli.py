@@ -165,13 +165,16 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("robot", help=_ROBOT_HELP)
     p.add_argument("--pose", help="pose to hold (default: upright, else the first pose)")
-    p.add_argument("--duration", type=types.duration, default=30.0, help="run length [s] (30)")
+    p.add_argument(
+        "--duration", type=types.duration, default=30.0, metavar="S", help="run length [s] (30)"
+    )
     p.add_argument("--seed", type=types.seed, default=0, help="seed of the push magnitudes (0)")
     p.add_argument(
         "--disturbance-max",
         type=types.force,
         default=None,
-        help="pushes ~ U(-F, 0) N (default: the YAML's push.max_force, else a tenth of the "
+        metavar="N",
+        help="pushes ~ U(-N, 0) [N] (default: the YAML's push.max_force, else a tenth of the "
         "robot's weight)",
     )
     p.add_argument("--push-frame", help="frame the pushes act at (default: the end effector)")
@@ -182,16 +185,29 @@ def _parser() -> argparse.ArgumentParser:
         metavar=("X", "Y", "Z"),
         help="direction of the pushes (default: horizontal, where the push frame moves most)",
     )
-    p.add_argument("--rate", type=types.rate, default=1000.0, help="controller rate [Hz] (1000)")
-    p.add_argument("--controller", choices=["lqr", "ct", "both"], default="lqr")
-    p.add_argument("--trials", type=types.trials, help="robustness campaign over N >= 1 seeds")
+    p.add_argument(
+        "--rate", type=types.rate, default=1000.0, metavar="HZ", help="controller rate [Hz] (1000)"
+    )
+    p.add_argument(
+        "--controller", choices=["lqr", "ct", "both"], default="lqr", help="controller (lqr)"
+    )
+    p.add_argument(
+        "--trials",
+        type=types.trials,
+        metavar="N",
+        help="robustness campaign over N >= 1 seeds (default: one run)",
+    )
     _campaign_arguments(p)
     p.add_argument("--mass-scale", type=types.scale, default=1.0, help="plant mass error factor")
     p.add_argument(
         "--length-scale", type=types.scale, default=1.0, help="plant length error factor"
     )
-    p.add_argument("--noise", type=types.noise, default=0.0, help="measurement noise on q [rad]")
-    p.add_argument("--delay", type=types.delay, default=0, help="control delay [periods]")
+    p.add_argument(
+        "--noise", type=types.noise, default=0.0, metavar="RAD", help="noise on q [rad] (0)"
+    )
+    p.add_argument(
+        "--delay", type=types.delay, default=0, metavar="K", help="control delay [periods] (0)"
+    )
     p.add_argument(
         "--no-effort-limit",
         action="store_true",
@@ -200,7 +216,12 @@ def _parser() -> argparse.ArgumentParser:
     _joint_limit_option(p)
     _plant_arguments(p)
     _sensor_arguments(p)
-    p.add_argument("--out", default="parallel-lqr-stabilize", help="output folder")
+    p.add_argument(
+        "--out",
+        default="parallel-lqr-stabilize",
+        metavar="DIR",
+        help="output folder (parallel-lqr-stabilize)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--html", help="also write a standalone HTML animation of the run")
     p.set_defaults(func=_cmd_stabilize)
@@ -217,11 +238,26 @@ def _parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="reference (.npz or .csv); default: throw.npz or plan.npz beside the robot's YAML",
     )
-    p.add_argument("--controller", choices=["lqr", "ct", "both"], default="both")
+    p.add_argument(
+        "--controller", choices=["lqr", "ct", "both"], default="both", help="controller (both)"
+    )
     p.add_argument("--seed", type=types.seed, default=0, help="seed of the push magnitudes (0)")
-    p.add_argument("--disturbance-max", type=types.force, default=10.0, help="|push| <= F N (10)")
-    p.add_argument("--rate", type=types.rate, default=1000.0, help="controller rate [Hz] (1000)")
-    p.add_argument("--trials", type=types.trials, help="campaign over N >= 1 seeds")
+    p.add_argument(
+        "--disturbance-max",
+        type=types.force,
+        default=10.0,
+        metavar="N",
+        help="|push| <= N [N] (10)",
+    )
+    p.add_argument(
+        "--rate", type=types.rate, default=1000.0, metavar="HZ", help="controller rate [Hz] (1000)"
+    )
+    p.add_argument(
+        "--trials",
+        type=types.trials,
+        metavar="N",
+        help="campaign over N >= 1 seeds (default: one run)",
+    )
     _campaign_arguments(p)
     p.add_argument(
         "--effort-limit",
@@ -231,7 +267,12 @@ def _parser() -> argparse.ArgumentParser:
     _joint_limit_option(p)
     _plant_arguments(p)
     _sensor_arguments(p)
-    p.add_argument("--out", default="parallel-lqr-track", help="output folder")
+    p.add_argument(
+        "--out",
+        default="parallel-lqr-track",
+        metavar="DIR",
+        help="output folder (parallel-lqr-track)",
+    )
     p.add_argument(
         "--html",
         help="also write a standalone HTML animation of the first controller's run "
@@ -372,7 +413,12 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "demo", help="the paper's two test cases on the five-bar, figures and animations"
     )
-    p.add_argument("--out", default="parallel-lqr-demo", help="output folder")
+    p.add_argument(
+        "--out",
+        default="parallel-lqr-demo",
+        metavar="DIR",
+        help="output folder (parallel-lqr-demo)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_demo)
     for name, command in sub.choices.items():

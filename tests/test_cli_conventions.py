@@ -56,3 +56,12 @@ def test_every_command_help_has_a_description_and_an_example(capsys):
     for name, command in sub.choices.items():
         assert command.description, f"{name} has no description"
         assert command.epilog and "example: parallel-lqr" in command.epilog, name
+
+
+def test_stabilize_and_track_metavars_carry_units_and_defaults(capsys):
+    for command in ("stabilize", "track"):
+        assert main([command, "--help"]) == 0
+        text = " ".join(capsys.readouterr().out.split())
+        assert "--duration S" in text or command == "track"
+        assert "--disturbance-max N" in text and "--rate HZ" in text
+        assert "controller (" in text and f"output folder (parallel-lqr-{command})" in text
