@@ -22,10 +22,10 @@ the reference; modules named here that do not exist yet are placed already.
 1. base: errors, version, files, arguments
 2. numerics: linalg, integration, records, assembly
 3. description: description, urdf, joints, sdf, registry, trajectory
-4. robot: robot, tangent, singularities, scale, idle
+4. robot: robot, tangent, scale, idle
 5. dynamics: dynamics
 6. controllers: lqr, ct, estimation | simulation: plant, simulation, mujoco
-7. policies: preload
+7. policies: preload | analysis: singularities
 8. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export
 9. interface: cli, __main__
 

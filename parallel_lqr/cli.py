@@ -999,8 +999,12 @@ def _cmd_singularities(args: argparse.Namespace) -> int:
         print(f"smallest singularity measure reached: {search.smallest_measure:.3g}")
     for pose in search.poses:
         ee = "-" if pose.end_effector is None else _position(pose.end_effector)
-        tag = "  (named pose)" if pose.named else ""
-        print(f"  {pose.name:<14} measure {pose.singularity_measure:.2g}  end effector {ee}{tag}")
+        held = "held at rest" if pose.holds else "no action holds it"
+        tag = ", named pose" if pose.named else ""
+        print(
+            f"  {pose.name:<14} measure {pose.singularity_measure:.2g}  end effector {ee}"
+            f"  ({held}{tag})"
+        )
     if written:
         print(f"wrote {len(written)} pose(s) into {robot.description.path}: {', '.join(written)}")
     return 0

@@ -19,7 +19,12 @@ distinct members of that set, found as follows:
 3. Selection: converged points (smallest singular value below
    ``tol * max(1, sigma_max)``) are deduplicated and chosen by farthest-point
    order in the configuration space (Pinocchio's ``difference``), named poses
-   first, so the result covers the set rather than one corner of it.
+   first, then the poses some action can hold at rest, then the others, so the
+   result covers the set rather than one corner of it.
+
+At a forward singularity gravity may act along the motion the actuators cannot
+stop; no action holds such a pose (:meth:`ConstrainedDynamics.equilibrium`),
+and each result says whether one does.
 
 Each result carries the passive motion that the actuators cannot stop there
 (the right singular vector of Phi_r).
@@ -39,6 +44,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import AssemblyError, DynamicsError, RobotDescriptionError
 from parallel_lqr.linalg import null_space
 from parallel_lqr.robot import ParallelRobot
@@ -66,6 +72,9 @@ class SingularPose:
         cannot stop: the right singular vector of Phi_r.
     named:
         True when the configuration is one of the description's poses.
+    holds:
+        True when some action holds the pose at rest (gravity has no
+        component along the motion the actuators cannot stop).
     """
 
     name: str
@@ -74,6 +83,7 @@ class SingularPose:
     end_effector: np.ndarray | None
     motion: np.ndarray
     named: bool = False
+    holds: bool = True
     joints: dict[str, float | list[float]] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, object]:
@@ -84,6 +94,7 @@ class SingularPose:
             "singularity_measure": self.singularity_measure,
             "end_effector": None if self.end_effector is None else self.end_effector.tolist(),
             "named_pose": self.named,
+            "holds": self.holds,
             "singular_motion": self.motion.tolist(),
         }
 
@@ -189,7 +200,11 @@ def find_singular_poses(
         smallest = min(smallest, robot.singularity_measure(q))
         if _is_singular(robot, q, tol):
             found.append(q)
-    chosen = _spread(robot, found, named, max_poses, min_distance)
+    # a generic point of the singular set cannot be held: gravity has a component along
+    # the motion the actuators cannot stop; slide along the set to where it has none
+    found = [q if _holds(robot, q) else _held_or_same(robot, q, tol) for q in found]
+    holdable = [_holds(robot, q) for q in found]
+    chosen = _spread(robot, found, holdable, named, max_poses, min_distance)
     fresh = iter(singular_pose_names(robot, sum(name is None for name, _ in chosen)))
     poses = tuple(
         _record(robot, q, name if name is not None else next(fresh), name is not None)
@@ -377,9 +392,76 @@ def _distance(robot: ParallelRobot, a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(pin.difference(robot.model, a, b)))
 
 
+def _holds(robot: ParallelRobot, q: np.ndarray) -> bool:
+    return dynamics_of(robot).equilibrium(q, check=False).holds
+
+
+def _gravity_along_singular_motion(robot: ParallelRobot, q: np.ndarray) -> float:
+    """w^T G(q): the gravity torque along the left singular vector w of [S, J^T] (nv).
+
+    It is zero where some action and constraint force balance gravity at rest, and
+    smooth across the singular set, unlike the least-squares residual, which jumps.
+    """
+    a = np.hstack([robot.S, robot.velocity_jacobian(q).T])
+    w = np.linalg.svd(a)[0][:, -1]
+    w = w * (1.0 if w[np.argmax(np.abs(w))] > 0 else -1.0)
+    gravity = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q)
+    return float(w @ gravity)
+
+
+def _held_or_same(robot: ParallelRobot, q: np.ndarray, tol: float) -> np.ndarray:
+    held = _descend_held(robot, q, tol)
+    return q if held is None else held
+
+
+def _descend_held(robot: ParallelRobot, q: np.ndarray, tol: float, iters: int = 40):
+    """Minimum-norm Newton steps on (s(q), w^T G(q)) = 0 in charts of the manifold.
+
+    A zero of both is a singular pose some action holds; None when the descent
+    does not end on one.
+    """
+
+    def f(q: np.ndarray) -> np.ndarray:
+        return np.array([_signed_measure(robot, q), _gravity_along_singular_motion(robot, q)])
+
+    h = 1e-6
+    try:
+        value = f(q)
+        for _ in range(iters):
+            if _is_singular(robot, q, tol) and _holds(robot, q):
+                return q
+            basis = null_space(robot.constraint_jacobian(q))
+            jac = np.column_stack(
+                [
+                    (f(_move(robot, q, h * n)) - f(_move(robot, q, -h * n))) / (2 * h)
+                    for n in basis.T
+                ]
+            )
+            step = -np.linalg.lstsq(jac, value, rcond=None)[0]
+            length = float(np.linalg.norm(step))
+            if not math.isfinite(length) or length == 0.0:
+                return None
+            if length > 0.5:
+                step *= 0.5 / length
+            alpha = 1.0
+            while True:
+                trial = _move(robot, q, alpha * (basis @ step))
+                trial_value = f(trial)
+                if np.linalg.norm(trial_value) < np.linalg.norm(value) or alpha < 1e-3:
+                    break
+                alpha *= 0.5
+            if not np.linalg.norm(trial_value) < np.linalg.norm(value):
+                break
+            q, value = trial, trial_value
+        return q if _is_singular(robot, q, tol) and _holds(robot, q) else None
+    except (AssemblyError, DynamicsError, np.linalg.LinAlgError):
+        return None
+
+
 def _spread(
     robot: ParallelRobot,
     found: list[np.ndarray],
+    holdable: list[bool],
     named: dict[str, np.ndarray | None],
     max_poses: int,
     min_distance: float,
@@ -388,7 +470,21 @@ def _spread(
     for name, q in named.items():
         if q is not None and any(_distance(robot, q, f) < 1e-6 for f in found):
             chosen.append((name, q))
-    pool = [q for q in found if all(_distance(robot, q, c) >= min_distance for _, c in chosen)]
+    for wanted in (True, False):  # poses some action holds first
+        pool = [q for q, h in zip(found, holdable, strict=True) if h is wanted]
+        _farthest(robot, pool, chosen, max_poses, min_distance)
+    return chosen[:max_poses]
+
+
+def _farthest(
+    robot: ParallelRobot,
+    pool: list[np.ndarray],
+    chosen: list[tuple[str | None, np.ndarray]],
+    max_poses: int,
+    min_distance: float,
+) -> None:
+    """Add poses of ``pool`` to ``chosen`` in farthest-point order, ``min_distance`` apart."""
+    pool = [q for q in pool if all(_distance(robot, q, c) >= min_distance for _, c in chosen)]
     while pool and len(chosen) < max_poses:
         if chosen:
             gaps = [min(_distance(robot, q, c) for _, c in chosen) for q in pool]
@@ -398,7 +494,6 @@ def _spread(
         q = pool.pop(k)
         chosen.append((None, q))
         pool = [p for p in pool if _distance(robot, p, q) >= min_distance]
-    return chosen[:max_poses]
 
 
 def _record(robot: ParallelRobot, q: np.ndarray, name: str, named: bool) -> SingularPose:
@@ -413,6 +508,7 @@ def _record(robot: ParallelRobot, q: np.ndarray, name: str, named: bool) -> Sing
         end_effector=ee,
         motion=motion,
         named=named,
+        holds=_holds(robot, q),
         joints=_joint_values(robot, q),
     )
 

@@ -209,3 +209,27 @@ def test_write_poses_refuses_a_shipped_robot_given_by_name(capsys):
     err = capsys.readouterr().err
     assert "copy its folder" in err and len(err.strip().splitlines()) == 1
     assert FIVE_BAR.read_text() == before
+
+
+def test_each_pose_says_whether_an_action_holds_it_and_held_poses_come_first():
+    from parallel_lqr.dynamics import dynamics_of
+
+    robot = parallel_lqr.load_robot(FIVE_BAR)
+    search = find_singular_poses(robot, max_poses=8)
+    flags = [p.holds for p in search.poses]
+    for pose in search.poses:
+        eq = dynamics_of(robot).equilibrium(pose.configuration, check=False)
+        assert pose.holds == eq.holds
+    unnamed = [p.holds for p in search.poses if not p.named]
+    assert unnamed == sorted(unnamed, reverse=True)  # held ones before the others
+    assert search.poses[0].holds  # upright is held (with its preload family)
+    assert any(flags)
+
+
+def test_singularities_json_and_text_say_whether_a_pose_is_held(capsys):
+    assert main(["singularities", str(FIVE_BAR), "--samples", "8", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert all(isinstance(p["holds"], bool) for p in out["singular_poses"])
+    assert main(["singularities", str(FIVE_BAR), "--samples", "8"]) == 0
+    text = capsys.readouterr().out
+    assert "held at rest, named pose" in text
