@@ -33,10 +33,12 @@ def _machine(m: dict | str) -> str:
     if isinstance(m, str):
         return m
     parts = [
-        m.get("machine") or m.get("arch"),
+        m.get("cpu") or m.get("machine") or m.get("arch"),
         f"{m.get('cores')} cores" if m.get("cores") else None,
+        f"Python {m['python']}" if m.get("python") else None,
     ]
-    parts.append(f"Python {m['python']}" if m.get("python") else None)
+    if m.get("load_average"):
+        parts.append(f"load average {m['load_average'][0]:.2g} at the start")
     return ", ".join(p for p in parts if p)
 
 
