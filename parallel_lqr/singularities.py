@@ -323,12 +323,27 @@ def _named_configurations(robot: ParallelRobot) -> dict[str, np.ndarray | None]:
 
 
 def _random_seed(robot: ParallelRobot, rng: np.random.Generator) -> np.ndarray | None:
-    low = np.where(np.isfinite(robot.model.lowerPositionLimit), robot.model.lowerPositionLimit, -4)
-    high = np.where(np.isfinite(robot.model.upperPositionLimit), robot.model.upperPositionLimit, 4)
+    """A random assembled configuration, drawn from ``rng`` only (so the search repeats).
+
+    One-coordinate joints are drawn within their limits (at most +-pi); other joints
+    (balls) by a random rotation vector from their neutral configuration.
+    """
+    model = robot.model
+    low = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -math.pi)
+    high = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, math.pi)
     low, high = np.maximum(low, -math.pi), np.minimum(high, math.pi)
-    q = pin.randomConfiguration(robot.model, low, high)
+    dq = np.empty(model.nv)
+    for joint in model.joints[1:]:
+        v = slice(joint.idx_v, joint.idx_v + joint.nv)
+        if joint.nq == joint.nv:
+            q = slice(joint.idx_q, joint.idx_q + joint.nq)
+            dq[v] = rng.uniform(low[q], np.maximum(high[q], low[q]))
+        else:
+            dq[v] = rng.uniform(-math.pi, math.pi, joint.nv)
     try:
-        return robot.project_configuration(q, max_iter=60)
+        return robot.project_configuration(
+            pin.integrate(model, pin.neutral(model), dq), max_iter=60
+        )
     except (AssemblyError, DynamicsError, np.linalg.LinAlgError):
         return None
 
