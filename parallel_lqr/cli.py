@@ -304,7 +304,7 @@ def _parser() -> argparse.ArgumentParser:
     target.add_argument("--to", metavar="POSE", help="target pose, reached at rest")
     target.add_argument(
         "--end-effector",
-        type=float,
+        type=types.bounded(-1e3, 1e3, unit="m"),
         nargs=3,
         metavar=("X", "Y", "Z"),
         help="target end-effector position [m], reached at rest",

@@ -1387,6 +1387,8 @@ NUMBERS = (
         option("track", "--trials", "0"),
         option("track", "--seed", "-1"),
         option("plan", "--seed", "-1"),
+        option("plan", "--end-effector", "nan"),
+        option("plan", "--end-effector", "1e9"),
         option("view", "--exit-after", "nan"),
         option("view", "--exit-after", "-1"),
         Case(
