@@ -168,8 +168,34 @@ class HoldOptions:
     estimator: str = "kalman"
 
 
+class _RunReport:
+    """What the reports of both cases share: the controller, divergence, extra keys."""
+
+    options: Any
+    result: SimulationResult
+    estimation: dict[str, Any] | None
+    files: tuple[Path, ...]
+
+    @property
+    def controller(self) -> str:
+        return self.options.controller
+
+    @property
+    def diverged_at(self) -> float | None:
+        """Time the run diverged [s], or None."""
+        return self.result.diverged_at
+
+    def _with_extras(self, out: dict[str, Any]) -> dict[str, Any]:
+        """``out`` with the estimation figures and the files written, when there are any."""
+        if self.estimation is not None:
+            out.update(self.estimation)
+        if self.files:
+            out["files"] = [str(f) for f in self.files]
+        return out
+
+
 @dataclass(frozen=True)
-class HoldReport:
+class HoldReport(_RunReport):
     """The outcome of one run of test case A (:func:`hold_run`).
 
     Attributes
@@ -229,15 +255,6 @@ class HoldReport:
     max_action_by_unit: dict[str, float] = field(default_factory=dict)
     units: dict[str, Any] = field(default_factory=dict)
 
-    @property
-    def controller(self) -> str:
-        return self.options.controller
-
-    @property
-    def diverged_at(self) -> float | None:
-        """Time the run diverged [s], or None."""
-        return self.result.diverged_at
-
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (what ``parallel-lqr stabilize --json`` prints)."""
         out: dict[str, Any] = {
@@ -267,11 +284,7 @@ class HoldReport:
             "joint_limits": self.result.limit_events,
             "units": self.units,
         }
-        if self.estimation is not None:
-            out.update(self.estimation)
-        if self.files:
-            out["files"] = [str(f) for f in self.files]
-        return out
+        return self._with_extras(out)
 
 
 def hold_run(
@@ -678,7 +691,7 @@ class TrackOptions:
 
 
 @dataclass(frozen=True)
-class TrackReport:
+class TrackReport(_RunReport):
     """The outcome of one run of test case B (:func:`track_run`).
 
     Attributes
@@ -730,15 +743,6 @@ class TrackReport:
     units: dict[str, Any] = field(default_factory=dict)
     final_holds: bool | None = None
 
-    @property
-    def controller(self) -> str:
-        return self.options.controller
-
-    @property
-    def diverged_at(self) -> float | None:
-        """Time the run diverged [s], or None."""
-        return self.result.diverged_at
-
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (what ``parallel-lqr track --json`` prints per controller)."""
         out: dict[str, Any] = {
@@ -762,11 +766,7 @@ class TrackReport:
             "units": self.units,
             "final_holds": self.final_holds,
         }
-        if self.estimation is not None:
-            out.update(self.estimation)
-        if self.files:
-            out["files"] = [str(f) for f in self.files]
-        return out
+        return self._with_extras(out)
 
 
 def tracking_disturbances(
