@@ -255,5 +255,5 @@ def rssr_rod_offset() -> ParallelRobot:
 
 @pytest.fixture(scope="session")
 def ball_five_bar() -> ParallelRobot:
-    """The five-bar with its left elbow a ball joint: the left forearm spins idly."""
-    return load_robot(DATA / "ball_five_bar.yaml")
+    """The shipped five-bar with its left elbow a ball joint: the left forearm spins idly."""
+    return load_robot(ROOT / "robots" / "five_bar" / "five_bar_ball.yaml")
