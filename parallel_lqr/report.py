@@ -77,7 +77,9 @@ def check_report(
         return report
     report["lqr"] = lqr_report(robot, name)
     report["effort"] = effort_report(robot, np.asarray(report["lqr"]["u0"]))
-    report["observability"] = observability_report(robot, name if name is not None else q, sensors)
+    # the pose's name (None: the zero configuration), so that the held state is the
+    # settled one that lqr_report uses, nearly idle rods hanging
+    report["observability"] = observability_report(robot, name, sensors)
     return report
 
 
@@ -149,9 +151,10 @@ def effort_report(robot: ParallelRobot, holding: np.ndarray | None) -> dict[str,
 
 
 def observability_report(
-    robot: ParallelRobot, pose: str | np.ndarray, sensors: str | None = None
+    robot: ParallelRobot, pose: str | np.ndarray | None, sensors: str | None = None
 ) -> dict[str, Any]:
-    """The dual PBH test at the held pose: ``{sensors, margin, unobservable_modes}``."""
+    """The dual PBH test at the held pose (a name, ``None`` for the first pose or the
+    zero configuration, or a configuration): ``{sensors, margin, unobservable_modes}``."""
     eq = holding_equilibrium(robot, pose)
     try:
         return observability(robot, eq, sensors=sensors).as_dict()

@@ -185,6 +185,31 @@ def test_holding_equilibrium_hangs_a_nearly_idle_rod_before_holding_it(tmp_path)
     assert eq.residual < 1e-6
 
 
+def test_check_of_a_robot_without_poses_holds_and_observes_the_settled_rod(tmp_path):
+    import yaml
+
+    from parallel_lqr import load_robot
+
+    from .conftest import DATA
+
+    # the rod's centre of mass beside its spin axis at the URDF zero, and no named pose:
+    # check must settle the rod for the observability test too, as for the LQR
+    urdf = (DATA / "rssr_rod_offset.urdf").read_text()
+    off = urdf.replace('<origin xyz="0.35 0 -0.01"', '<origin xyz="0.35 0.01 0"')
+    assert off != urdf
+    (tmp_path / "rssr_rod_offset.urdf").write_text(off)
+    data = yaml.safe_load((DATA / "rssr_rod_offset.yaml").read_text())
+    del data["poses"]
+    (tmp_path / "r.yaml").write_text(yaml.safe_dump(data))
+    robot = load_robot(tmp_path / "r.yaml")
+    assert dynamics_of(robot).equilibrium(robot.pose(), check=False).residual > 1.0
+    report = check_report(robot)
+    assert report["equilibrium"]["holds"]
+    assert report["lqr"]["moved_along_idle"] > 1.0
+    assert report["observability"]["margin"] is not None
+    assert "error" not in report["observability"]
+
+
 def test_trajectory_lqr_on_a_held_equilibrium_gives_the_fixed_point_gain(coaxial_five_bar):
     robot = coaxial_five_bar
     eq = holding_equilibrium(robot)
