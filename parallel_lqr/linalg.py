@@ -1,4 +1,5 @@
-"""Shared numerical linear algebra: one rank decision, null spaces, minimum-norm solves.
+"""Shared numerical linear algebra: one rank decision, null spaces, minimum-norm solves,
+and matrix-vector products in a fixed summation order.
 
 Every rank decision of the package (independent loop-closure rows, the
 tangent space of the state manifold, the family of holding actions) uses the
@@ -75,3 +76,32 @@ def min_norm_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if info != 0 or diag.min() < RANK_TOL * diag.max():
         return np.linalg.lstsq(a, b, rcond=None)[0]
     return a.T @ y
+
+
+def index_order(a: np.ndarray) -> np.ndarray:
+    """A copy of the matrix ``a`` whose products ``a @ x`` numpy sums in index order.
+
+    numpy hands a contiguous matrix to BLAS, whose summation order depends on the
+    library and the processor (OpenBLAS sums in SIMD lanes, with fused multiply-adds
+    on processors that have them).  A matrix of two rows or more with a non-unit
+    stride in both dimensions is not BLAS-able, and numpy's own matmul loop computes
+    ``y_i = ((0 + a_i0 x_0) + a_i1 x_1) + ...``, each product rounded before it is
+    added: the order the exported C laws use (:mod:`parallel_lqr.export`), so the
+    Python and the C law give the same bits.  (numpy treats a single row as a dot
+    product, which goes to BLAS whatever the stride: a one-row matrix gets a second
+    row of zeros.)
+
+    Returns
+    -------
+    A strided view of shape (max(2, rows), cols), every other column of a zeroed
+    buffer; its first ``rows`` rows are ``a``, so take the first ``rows`` entries of
+    a product.
+    """
+    a = np.asarray(a, dtype=float)
+    if a.ndim != 2:
+        raise ValueError(f"index_order expects a matrix, got shape {a.shape}")
+    rows, cols = a.shape
+    buffer = np.zeros((max(2, rows), 2 * cols))
+    view = buffer[:, ::2]
+    view[:rows] = a
+    return view

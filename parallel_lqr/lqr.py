@@ -34,7 +34,7 @@ from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import ControllerError, NotStabilizableError, RobotDescriptionError
 from parallel_lqr.idle import find_idle_motions, split_tangent
 from parallel_lqr.joints import unit_label
-from parallel_lqr.linalg import numerical_rank
+from parallel_lqr.linalg import index_order, numerical_rank
 from parallel_lqr.scale import robot_scale, scaled_weights
 from parallel_lqr.tangent import tangent_basis
 
@@ -553,9 +553,13 @@ class FixedPointLQR:
             growth = full.real.max() if rate is None else (np.abs(full).max() - 1.0) * rate
             if growth < IDLE_NEUTRAL or self.result.U_idle.shape[1] == 0:
                 break
-        self._x0, self._u0, self._g = x0, u0, self.result.G
+        # G summed in index order, as the exported C law does (bit for bit)
+        self._x0, self._u0, self._g = x0, u0, index_order(self.result.G)
         self._vector = robot.nq == robot.nv
         self._difference = robot.state_difference
+        self._dx_buf = np.empty(robot.ndx)
+        self._gdx_buf = np.empty(self._g.shape[0])
+        self._gdx = self._gdx_buf[: robot.nu]
 
     def _design(self, robot, x0, u0, Q, R, rate, exclude_idle, keep) -> None:  # noqa: ANN001
         split = split_linearization(robot, x0, u0, exclude_idle=exclude_idle, keep=keep)
@@ -604,8 +608,11 @@ class FixedPointLQR:
     def __call__(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
         """u = u0 - K~ U^T (x (-) x0)."""
         if self._vector:  # plain subtraction is x (-) x0 on a vector space
-            return self._u0 - self._g @ (x - self._x0)
-        return self._u0 - self._g @ self._difference(self._x0, x)
+            np.subtract(x, self._x0, out=self._dx_buf)
+            np.matmul(self._g, self._dx_buf, out=self._gdx_buf)
+        else:
+            np.matmul(self._g, self._difference(self._x0, x), out=self._gdx_buf)
+        return self._u0 - self._gdx
 
 
 def _pad(k: np.ndarray, n: int) -> np.ndarray:
@@ -883,18 +890,27 @@ class TrajectoryLQR:
 
         Row k holds (x0, u0, G) at knot k, so that one blend of two rows
         interpolates all three (the same arithmetic as three separate blends).
+        G sits in every other column of a zero-padded block, so that the blended
+        gain is a strided view that numpy multiplies in index order, as the
+        exported C law does (:func:`~parallel_lqr.linalg.index_order`).
         """
         robot = self.robot
         nx, ndx, nu, n_knots = robot.nx, robot.ndx, robot.nu, reference.times.size
         self._vector = robot.nq == robot.nv
-        rows = np.hstack([reference.states, reference.actions, g_all.reshape(n_knots, nu * ndx)])
+        n_rows = max(2, nu)  # a one-row product would be a BLAS dot
+        padded = np.zeros((n_knots, n_rows, 2 * ndx))
+        padded[:, :nu, ::2] = g_all
+        rows = np.hstack(
+            [reference.states, reference.actions, padded.reshape(n_knots, 2 * n_rows * ndx)]
+        )
         self._rows, self._drows = rows, np.diff(rows, axis=0)
         self._blend = np.empty(rows.shape[1])
         self._x0 = self._blend[:nx]
         self._u0 = self._blend[nx : nx + nu]
-        self._gain = self._blend[nx + nu :].reshape(nu, ndx)
+        self._gain = self._blend[nx + nu :].reshape(n_rows, 2 * ndx)[:, ::2]
         self._dx_buf = np.empty(ndx)
-        self._gdx_buf = np.empty(nu)
+        self._gdx_buf = np.empty(n_rows)
+        self._gdx = self._gdx_buf[:nu]
         times = reference.times
         self._times = times.tolist()  # Python floats: the same IEEE arithmetic, faster
         steps = np.diff(times)
@@ -942,10 +958,11 @@ class TrajectoryLQR:
         if not self._vector:
             robot, states = self.robot, self.reference.states
             x0 = robot.state_interpolate(states[k], states[k + 1], w)
-            return self._u0 - self._gain @ robot.state_difference(x0, x)
+            np.matmul(self._gain, robot.state_difference(x0, x), out=self._gdx_buf)
+            return self._u0 - self._gdx
         np.subtract(x, self._x0, out=self._dx_buf)
         np.matmul(self._gain, self._dx_buf, out=self._gdx_buf)
-        return self._u0 - self._gdx_buf
+        return self._u0 - self._gdx
 
 
 def riccati_backward(

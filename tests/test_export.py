@@ -1,9 +1,10 @@
 """The C export: the compiled law equals the Python law, on the manifold and off the schedule.
 
 Every export is compiled with the system C compiler as ``cc -std=c99 -O2 -Wall -Werror``.
-"Equal" means to 1e-12 relative to the size of the terms summed (|u0| + |G| |x ⊖ x0|):
-the only difference allowed is the order of the sums in G (x ⊖ x0), which numpy leaves
-to BLAS.
+"Equal" means to 1e-12 relative to the size of the terms summed (|u0| + |G| |x ⊖ x0|),
+and on robots whose configuration is a vector space, bit for bit: the Python laws sum
+G (x ⊖ x0) in index order (parallel_lqr.linalg.index_order), as the C code does.  On
+Lie-group joints the C quaternion difference may differ from Pinocchio's by an ulp.
 """
 
 from __future__ import annotations
@@ -48,11 +49,13 @@ SHIPPED = [p for p in SHIPPED if p.stem == p.parent.name] + [
 RTOL = 1e-12
 
 
-def assert_same_action(u_c, u_py, scale):
+def assert_same_action(u_c, u_py, scale, *, exact=False):
     u_c, u_py, scale = np.atleast_2d(u_c), np.atleast_2d(u_py), np.atleast_2d(scale)
     err = np.abs(u_c - u_py) / scale
     assert np.all(np.isfinite(u_c))
     assert err.max() <= RTOL, f"largest relative difference {err.max():.3g}"
+    if exact:
+        assert np.array_equal(u_c, u_py), f"{np.count_nonzero(u_c != u_py)} actions differ"
 
 
 # ------------------------------------------------------------------ fixtures
@@ -101,7 +104,7 @@ def test_fixed_point_law_in_c_equals_python_on_10000_states_near_the_fixed_point
         xs = x0 + scale * rng.standard_normal((10_000 // 3 + 1, x0.size))
         u_py = np.array([fixed(x) for x in xs])
         u_c = np.array([fixed_c(x) for x in xs])
-        assert_same_action(u_c, u_py, np.abs(u0) + np.abs(xs - x0) @ np.abs(g).T)
+        assert_same_action(u_c, u_py, np.abs(u0) + np.abs(xs - x0) @ np.abs(g).T, exact=True)
 
 
 def test_fixed_point_law_in_c_returns_the_holding_action_at_the_fixed_point(fixed, fixed_c):
@@ -117,7 +120,8 @@ def test_trajectory_law_in_c_equals_python_on_10000_states_along_the_throw(
     ts = rng.uniform(throw.times[0], throw.times[-1], 10_000)
     for t in ts:
         x = throw.at(t)[0] + 0.02 * rng.standard_normal(throw.nx)
-        assert_same_action(tracking_c(x, t), tracking(x, t), _trajectory_scale(tracking, x, t))
+        scale = _trajectory_scale(tracking, x, t)
+        assert_same_action(tracking_c(x, t), tracking(x, t), scale, exact=True)
 
 
 def test_trajectory_law_in_c_equals_python_at_every_knot_and_midpoint(tracking, tracking_c, throw):
@@ -125,7 +129,8 @@ def test_trajectory_law_in_c_equals_python_at_every_knot_and_midpoint(tracking, 
     mids = 0.5 * (throw.times[1:] + throw.times[:-1])
     for t in np.concatenate([throw.times, mids]):
         x = throw.at(t)[0] + 0.01 * rng.standard_normal(throw.nx)
-        assert_same_action(tracking_c(x, t), tracking(x, t), _trajectory_scale(tracking, x, t))
+        scale = _trajectory_scale(tracking, x, t)
+        assert_same_action(tracking_c(x, t), tracking(x, t), scale, exact=True)
 
 
 def test_at_the_knots_on_the_reference_the_c_law_gives_the_reference_action(tracking_c, throw):
@@ -324,7 +329,7 @@ def test_export_works_for_every_shipped_robot(path, tmp_path):
     for _ in range(200):
         x = ctrl.result.x0 + 0.01 * rng.standard_normal(robot.nx)
         scale = np.abs(ctrl.result.u0) + np.abs(ctrl.result.G) @ np.abs(x - ctrl.result.x0)
-        assert_same_action(law(x), ctrl(x), scale)
+        assert_same_action(law(x), ctrl(x), scale, exact=robot.nq == robot.nv)
     # a short held reference exercises the trajectory law on the same robot (the light
     # Cassie foot needs heavier action weights there, as in test_robots)
     ref = Trajectory.constant(ctrl.result.x0, ctrl.result.u0, 0.05, 0.001)
@@ -334,7 +339,8 @@ def test_export_works_for_every_shipped_robot(path, tmp_path):
     c_tracking = load_compiled(tmp_path / "tracking")
     for t in rng.uniform(-0.01, 0.06, 50):
         x = ref.states[0] + 0.01 * rng.standard_normal(robot.nx)
-        assert_same_action(c_tracking(x, t), tracking(x, t), _trajectory_scale(tracking, x, t))
+        scale = _trajectory_scale(tracking, x, t)
+        assert_same_action(c_tracking(x, t), tracking(x, t), scale, exact=robot.nq == robot.nv)
 
 
 # ------------------------------------------------------------- Lie groups
@@ -484,12 +490,10 @@ def test_case_a_with_the_compiled_law_in_the_loop_gives_the_python_record(five_b
         )
         for ctrl in (fixed, fixed_c)
     ]
-    # to 1e-12 through the first two pushes; over the whole 30 s the records part by
-    # ~1e-11 because the simulator itself amplifies a one-ulp change of one action
-    # (measured: one ulp at t = 1 s gives 8e-12 rad/s at 30 s, docs/export.md), and the
-    # two laws' sums in G (x - x0) differ by an ulp on about 1.5 % of the calls
-    _assert_same_records(*runs, until=6.0)
-    _assert_same_records(*runs, rtol=1e-10)
+    # over the whole 30 s protocol: the two laws sum G (x - x0) in the same order, so
+    # the chaotic run (one ulp at t = 1 s moves the state by 8e-12 at 30 s) cannot part them
+    _assert_same_records(*runs)
+    np.testing.assert_array_equal(runs[0].states, runs[1].states)
 
 
 def test_case_b_with_the_compiled_law_in_the_loop_gives_the_python_record(
@@ -500,6 +504,7 @@ def test_case_b_with_the_compiled_law_in_the_loop_gives_the_python_record(
     )
     assert rep_py.tracked and rep_c.tracked
     _assert_same_records(rep_py.result, rep_c.result)
+    np.testing.assert_array_equal(rep_py.result.states, rep_c.result.states)
 
 
 def _assert_same_records(a, b, *, rtol=RTOL, until=np.inf):
@@ -566,6 +571,7 @@ def test_hardware_loop_skeleton_holds_the_five_bar_over_a_pipe(five_bar, fixed, 
         five_bar, fixed, eq.x, 3.0, SimulationOptions(disturbances=pushes, effort_limit=True)
     )
     _assert_same_records(res_py, res_pipe)
+    np.testing.assert_array_equal(res_py.states, res_pipe.states)
 
 
 def test_hardware_loop_keeps_the_last_command_on_a_nan_state(fixed, tmp_path):

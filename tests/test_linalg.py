@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from parallel_lqr.linalg import RANK_TOL, min_norm_solve, null_space, numerical_rank
+from parallel_lqr.linalg import RANK_TOL, index_order, min_norm_solve, null_space, numerical_rank
 
 
 def test_rank_counts_singular_values_above_the_relative_tolerance():
@@ -52,3 +53,30 @@ def test_rank_of_a_stack_is_one_rank_per_matrix():
     sv = np.linalg.svd(mats, compute_uv=False)
     np.testing.assert_array_equal(numerical_rank(sv), [4, 3, 4])
     assert [numerical_rank(s) for s in sv] == [4, 3, 4]
+
+
+def test_index_order_products_sum_in_index_order_bit_for_bit():
+    # the order the exported C laws use: ((0 + a_i0 x_0) + a_i1 x_1) + ..., each product
+    # rounded; BLAS (numpy's default for a contiguous matrix) does not keep it
+    rng = np.random.default_rng(0)
+    for rows, cols in ((2, 10), (3, 7), (1, 16), (1, 4), (4, 33)):
+        for _ in range(300):
+            a = rng.standard_normal((rows, cols)) * 10.0 ** rng.uniform(-3, 3, (rows, cols))
+            x = rng.standard_normal(cols) * 10.0 ** rng.uniform(-3, 3, cols)
+            expected = []
+            for i in range(rows):
+                acc = 0.0
+                for j in range(cols):
+                    acc += float(a[i, j]) * float(x[j])
+                expected.append(acc)
+            view = index_order(a)
+            assert np.array_equal(view[:rows], a) and not view[rows:].any()
+            assert np.array_equal((view @ x)[:rows], expected)
+            out = np.empty(view.shape[0])
+            np.matmul(view, x, out=out)
+            assert np.array_equal(out[:rows], expected)
+
+
+def test_index_order_refuses_a_vector():
+    with pytest.raises(ValueError, match=r"expects a matrix, got shape \(3,\)"):
+        index_order(np.zeros(3))

@@ -8,7 +8,7 @@ and writes a header and a source that need nothing beyond ``<math.h>``::
 
     export_c(FixedPointLQR(robot, holding_equilibrium(robot, "upright")), "out/")
     law = load_compiled("out/")      # built with cc -std=c99 -O2 -Wall -Werror
-    u = law(x, t)                    # the same u as the Python law, to a few ulps
+    u = law(x, t)                    # the same u as the Python law, bit for bit
 
 Modules: :mod:`~parallel_lqr.export.law` (the tables a law is made of),
 :mod:`~parallel_lqr.export.codegen` (C text), :mod:`~parallel_lqr.export.build`

@@ -10,10 +10,11 @@ the Python law's arithmetic operation for operation:
   the last (first) knot held after (before) the schedule;
 * ``x0 = s[k] + w * (s[k+1] - s[k])``, the same for u0 and the gain entries;
 * ``u = u0 - G (x ⊖ x0)``, the difference taken joint by joint
-  (:func:`difference_code`).
+  (:func:`difference_code`), the product summed in index order as the Python laws
+  sum it (:func:`parallel_lqr.linalg.index_order`).
 
-Only the order of the sums in ``G (x ⊖ x0)`` may differ from numpy's BLAS call, an
-error of a few units in the last place.
+On revolute and prismatic joints the C law and the Python law give the same bits;
+the C quaternion difference of a spherical joint may differ from Pinocchio's by an ulp.
 """
 
 from __future__ import annotations
@@ -252,8 +253,9 @@ def _header(law: ExportedLaw, p: str) -> str:
         " *                         or go to a safe state).",
         " *   No allocation, no static mutable state, no I/O: reentrant and safe to call",
         " *   from a real-time thread.  Compile as C99 (cc -std=c99 -O2; link with -lm).",
-        " *   With floating-point contraction off (the default for -std=c99 in GCC), the",
-        " *   result equals the Python law's to a few units in the last place.",
+        " *   With floating-point contraction off (the default for -std=c99 in GCC; do not",
+        " *   build with -ffp-contract=fast), the result equals the Python law's bit for",
+        " *   bit on revolute and prismatic joints (to an ulp on spherical ones).",
         " */",
         f"#ifndef {P}_LAW_H",
         f"#define {P}_LAW_H",
