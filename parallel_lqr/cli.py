@@ -809,10 +809,16 @@ def _cmd_track(args: argparse.Namespace) -> int:
             )
             _limit_lines(name, rep["joint_limits"], rep["units"])
             _print_estimation(rep)
-        crossings = summary[controllers[0]]["singularity_crossings"]
-        print(f"singularity crossings at {', '.join(f'{t:.3f}' for t in crossings) or 'none'} s")
+        print(_crossings(summary[controllers[0]]["singularity_crossings"]))
         print(f"wrote {args.out}/")
     return 0
+
+
+def _crossings(times: list[float]) -> str:
+    """``singularity crossings at 0.412, 0.871 s``, or ``no singularity crossing``."""
+    if not times:
+        return "no singularity crossing"
+    return f"singularity crossings at {', '.join(f'{t:.3f}' for t in times)} s"
 
 
 def _campaign(
@@ -883,6 +889,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from parallel_lqr import planning
+    from parallel_lqr.cases import by_unit
     from parallel_lqr.errors import PlanningError, TrajectoryError
     from parallel_lqr.robot import load_robot
 
@@ -924,17 +931,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     plan = problem.solve(robot, progress=not args.json)
     summary = planning.plan_summary(robot, plan, problem)
     summary["task"] = task
+    summary["max_action_by_unit"] = by_unit(plan.trajectory.actions, robot.actuator_units)
     failure = planning.plan_failure(plan, problem)
     path = plan.trajectory.save(args.out) if plan.trajectory.states.size else None
     summary["file"] = None if path is None else str(path)
     if args.json:
         print(json_text(summary))
     else:
-        crossings = ", ".join(f"{t:.3f}" for t in summary["singularity_crossings"]) or "none"
         print(
             f"{task}: {'goal met' if plan.success else 'goal missed'} in "
-            f"{summary['duration']:g} s, crossings at {crossings} s, max |u| "
-            f"{summary['max_action']:.4g}, worst goal residual "
+            f"{summary['duration']:g} s, {_crossings(summary['singularity_crossings'])}, max |u| "
+            f"{_by_unit(summary['max_action_by_unit'], 4)}, worst goal residual "
             f"{summary['worst_goal_residual']:.3g} (<= 1 meets it); wrote {path}"
         )
     if failure is not None:
@@ -1006,7 +1013,8 @@ def _cmd_singularities(args: argparse.Namespace) -> int:
             f"  ({held}{tag})"
         )
     if written:
-        print(f"wrote {len(written)} pose(s) into {robot.description.path}: {', '.join(written)}")
+        where = args.robot  # as given: the user's own file (a shipped robot is refused above)
+        print(f"wrote {len(written)} pose(s) into {where}: {', '.join(written)}")
     return 0
 
 

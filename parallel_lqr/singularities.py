@@ -46,6 +46,7 @@ import yaml
 
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import AssemblyError, DynamicsError, RobotDescriptionError
+from parallel_lqr.joints import joint_kind
 from parallel_lqr.linalg import null_space
 from parallel_lqr.robot import ParallelRobot
 
@@ -203,6 +204,9 @@ def find_singular_poses(
     # a generic point of the singular set cannot be held: gravity has a component along
     # the motion the actuators cannot stop; slide along the set to where it has none
     found = [q if _holds(robot, q) else _held_or_same(robot, q, tol) for q in found]
+    # the same pose a full turn away is the same pose: compare (and write) angles in
+    # [-pi, pi), where the URDF limits of a revolute joint usually allow them
+    found = [_wrapped(robot, q) for q in found]
     holdable = [_holds(robot, q) for q in found]
     chosen = _spread(robot, found, holdable, named, max_poses, min_distance)
     fresh = iter(singular_pose_names(robot, sum(name is None for name, _ in chosen)))
@@ -403,6 +407,15 @@ def _is_singular(robot: ParallelRobot, q: np.ndarray, tol: float) -> bool:
     return bool(sv.size and sv.min() < tol * max(1.0, sv.max()))
 
 
+def _wrapped(robot: ParallelRobot, q: np.ndarray) -> np.ndarray:
+    """``q`` with each revolute angle taken into [-pi, pi) [rad] (the same configuration)."""
+    out = q.copy()
+    for joint in robot.model.joints[1:]:
+        if joint.nq == 1 and joint_kind(joint) == "revolute":
+            out[joint.idx_q] = (out[joint.idx_q] + math.pi) % (2 * math.pi) - math.pi
+    return out
+
+
 def _distance(robot: ParallelRobot, a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(pin.difference(robot.model, a, b)))
 
@@ -483,7 +496,7 @@ def _spread(
 ) -> list[tuple[str | None, np.ndarray]]:
     chosen: list[tuple[str | None, np.ndarray]] = []
     for name, q in named.items():
-        if q is not None and any(_distance(robot, q, f) < 1e-6 for f in found):
+        if q is not None and any(_distance(robot, _wrapped(robot, q), f) < 1e-6 for f in found):
             chosen.append((name, q))
     for wanted in (True, False):  # poses some action holds first
         pool = [q for q, h in zip(found, holdable, strict=True) if h is wanted]

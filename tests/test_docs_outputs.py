@@ -27,7 +27,7 @@ def test_the_docs_show_command_outputs():
 
 @pytest.mark.parametrize("shown", SHOWN, ids=[s.where for s in SHOWN])
 def test_shown_output_is_what_the_command_prints(shown, tmp_path):
-    actual = outputs.run(shown, outputs.scratch())
+    actual = outputs.run(shown)
     assert outputs.compare(shown, actual), (
         f"{shown.where}: the output shown for '{shown.command}' is stale; "
         "run 'python docs/hooks/outputs.py --write'.\nNow it prints:\n" + "\n".join(actual)
@@ -52,3 +52,21 @@ def test_commands_without_output_are_examples_and_not_run(tmp_path):
     )
     (shown,) = outputs.shown_outputs([page])
     assert shown.command == "parallel-lqr b" and shown.setup == "python s.py"
+
+
+def test_a_page_run_in_order_runs_its_commands_in_one_folder_one_after_the_other(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text(
+        "<!-- outputs: in order, in one folder -->\n"
+        "<!-- setup: python -c \"open('a.txt', 'w').write('1')\" -->\n```console\n"
+        "$ python -c \"print(open('a.txt').read()); open('a.txt', 'a').write('2')\"\n1\n```\n"
+        "text\n```console\n$ python -c \"print(open('a.txt').read())\"\n12\n```\n"
+    )
+    first, second = outputs.shown_outputs([page])
+    assert len(second.steps) == 3 and second.steps[:2] == first.steps
+    assert outputs.compare(first, outputs.run(first))
+    folder = outputs._SESSIONS[page][0]
+    assert outputs.compare(second, outputs.run(second))  # after the first, in its folder
+    assert outputs._SESSIONS[page][0] == folder
+    del outputs._SESSIONS[page]
+    assert outputs.compare(second, outputs.run(second))  # alone: the steps above replayed

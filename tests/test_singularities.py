@@ -48,6 +48,17 @@ def test_five_bar_search_finds_upright_and_both_singular_branches_the_throw_cros
     assert min(gaps) >= 0.25  # distinct poses
 
 
+def test_found_angles_lie_in_one_turn_so_no_pose_is_another_a_full_turn_away():
+    robot = parallel_lqr.load_robot(FIVE_BAR)
+    search = find_singular_poses(robot)
+    q = np.array([p.configuration for p in search.poses if not p.named])
+    assert q.size and np.all(q >= -np.pi) and np.all(q < np.pi)  # within the URDF limits too
+    # the same mechanism pose, with some angles a turn apart, is counted once
+    wrapped = (q[:, None, :] - q[None, :, :] + np.pi) % (2 * np.pi) - np.pi
+    gaps = np.linalg.norm(wrapped, axis=2) + np.eye(len(q))
+    assert gaps.min() >= 0.25
+
+
 @pytest.mark.parametrize("name", ["rrr_3", "delta", "cassie_leg"])
 def test_found_poses_are_assembled_and_singular_on_other_robots(name):
     robot = parallel_lqr.load_robot(ROOT / f"robots/{name}/{name}.yaml")

@@ -16,6 +16,11 @@ rewrites the blocks with what the code prints now.  Conventions:
 - ``<!-- setup: COMMAND -->`` on the line before a block runs COMMAND first
   (in the same scratch folder), e.g. the script that writes the files a guide uses.
 - A command shown without output lines is an example of use and is not run.
+- ``<!-- outputs: in order, in one folder -->`` anywhere in a page makes its
+  commands one session, as a user would type them: they run in page order in one
+  scratch folder, each after every command (and setup) above it, so a command
+  sees the files the ones before it wrote.  The tests run each command once in
+  that order, reusing the folder; one command alone replays the ones above it.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 TRUNCATED = "..."
+IN_ORDER = re.compile(r"<!--\s*outputs:\s*in order")
 
 
 @dataclass
@@ -46,6 +52,7 @@ class Shown:
     expected: list[str]
     truncated: bool
     setup: str | None
+    steps: tuple[str, ...] = ()  # in a page run in order: every command up to this one
 
     @property
     def where(self) -> str:
@@ -56,7 +63,10 @@ def shown_outputs(pages: list[Path] | None = None) -> list[Shown]:
     """Every command of the docs shown together with its output."""
     out = []
     for page in pages or sorted(DOCS.glob("*.md")):
-        lines = page.read_text(encoding="utf-8").splitlines()
+        text = page.read_text(encoding="utf-8")
+        in_order = bool(IN_ORDER.search(text))
+        lines = text.splitlines()
+        steps: list[str] = []
         i = 0
         while i < len(lines):
             if lines[i].strip() != "```console":
@@ -65,6 +75,8 @@ def shown_outputs(pages: list[Path] | None = None) -> list[Shown]:
             match = re.match(r"<!--\s*setup:\s*(.+?)\s*-->", lines[i - 1].strip()) if i else None
             setup = match.group(1) if match else None
             end = next(k for k in range(i + 1, len(lines)) if lines[k].strip() == "```")
+            if setup and in_order:
+                steps.append(setup)
             k = i + 1
             while k < end:
                 if not lines[k].startswith("$ "):
@@ -75,7 +87,13 @@ def shown_outputs(pages: list[Path] | None = None) -> list[Shown]:
                 if body:
                     truncated = body[-1].strip() == TRUNCATED
                     expected = body[:-1] if truncated else body
-                    out.append(Shown(page, k, lines[k][2:], expected, truncated, setup))
+                    command = lines[k][2:]
+                    if in_order:
+                        steps.append(command)
+                        shown = Shown(page, k, command, expected, truncated, None, tuple(steps))
+                    else:
+                        shown = Shown(page, k, command, expected, truncated, setup)
+                    out.append(shown)
                 k = stop
             i = end + 1
     return out
@@ -100,10 +118,29 @@ def scratch() -> Path:
     return folder
 
 
-def run(shown: Shown, folder: Path) -> list[str]:
-    """What the command prints (stdout and stderr, as in a terminal), as lines."""
+_SESSIONS: dict[Path, tuple[Path, tuple[str, ...]]] = {}
+"""Page run in order -> its folder and the steps already run there."""
+
+
+def run(shown: Shown, folder: Path | None = None) -> list[str]:
+    """What the command prints (stdout and stderr, as in a terminal), as lines.
+
+    It runs in ``folder`` (default: a new :func:`scratch` folder) after the block's
+    setup; in a page run in order, after the commands above it, in the page's
+    folder when the commands before it have just run there.
+    """
+    if shown.steps:
+        done = _SESSIONS.get(shown.page)
+        if done is not None and shown.steps[: len(done[1])] == done[1]:
+            folder, todo = done[0], shown.steps[len(done[1]) :]
+        else:
+            folder, todo = folder or scratch(), shown.steps
+        _SESSIONS[shown.page] = (folder, shown.steps)
+    else:
+        folder = folder or scratch()
+        todo = (*([shown.setup] if shown.setup else []), shown.command)
     env = dict(os.environ, COLUMNS="100", TQDM_DISABLE="1", PYTHONPATH=str(ROOT))
-    for command in ([shown.setup] if shown.setup else []) + [shown.command]:
+    for command in todo:
         proc = subprocess.run(
             _argv(command),
             cwd=folder,
@@ -136,9 +173,9 @@ def main() -> int:
     parser.add_argument("--write", action="store_true", help="rewrite the blocks that differ")
     args = parser.parse_args()
     stale = 0
+    results = [(shown, run(shown)) for shown in shown_outputs()]  # in page order
     # bottom-up within a page, so that rewriting a block keeps the line numbers above it
-    for shown in sorted(shown_outputs(), key=lambda s: (s.page, -s.line)):
-        actual = run(shown, scratch())
+    for shown, actual in sorted(results, key=lambda r: (r[0].page, -r[0].line)):
         if compare(shown, actual):
             continue
         stale += 1
