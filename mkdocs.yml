@@ -71,6 +71,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Define a new robot: guide-new-robot.md
+  - Your robot from the command line: cli-new-robot.md
   - Description format: description-format.md
   - Commands: commands.md
   - The law in C: export.md

@@ -85,3 +85,30 @@ def test_the_preload_needs_effort_limits_and_says_which_joints_lack_them(tmp_pat
     eq = dynamics_of(robot).equilibrium(robot.pose("upright"))
     with pytest.raises(RobotDescriptionError, match=r"actuated joint\(s\) q1 \(0\), q5 \(0\)"):
         headroom_preload(robot, eq)
+
+
+def test_at_a_folded_singular_pose_the_preload_sets_the_frequency_and_the_weights_the_damping(
+    five_bar,
+):
+    """docs/cli-new-robot.md, 'Held, but not recovered': E at (0, 0.193) m on the five-bar."""
+    from parallel_lqr.singularities import find_singular_poses
+
+    (pose,) = [
+        p
+        for p in find_singular_poses(five_bar).poses
+        if p.holds and np.allclose(p.end_effector[:2], [0.0, 0.193], atol=2e-3)
+    ]
+    q = pose.configuration
+
+    def slowest(preload: float, **weights: float) -> complex:
+        eq = dynamics_of(five_bar).equilibrium(q, preload=preload)
+        poles = FixedPointLQR(five_bar, eq, **weights).result.poles
+        return poles[np.argmax(poles.real)]
+
+    modes = [slowest(s) for s in (25.0, 50.0, 100.0, 150.0)]
+    assert all(-1.65 < m.real < -1.5 for m in modes)  # the damping hardly moves
+    assert 10.0 < abs(modes[0].imag) < abs(modes[-1].imag) < 27.0  # the frequency does
+    chosen = holding_equilibrium(five_bar, q)  # the default: half the effort limit
+    assert abs(abs(chosen.preload[0]) - 100.45) < 0.1
+    assert slowest(float(chosen.preload[0])).real > -1.6  # too slow for 1e-3 rad in 1.3 s
+    assert slowest(float(chosen.preload[0]), k_v=30.0, k_u=0.5).real < -5.0
