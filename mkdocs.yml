@@ -94,6 +94,7 @@ nav:
       - parallel_lqr.files: api/files.md
       - parallel_lqr.robot: api/robot.md
       - parallel_lqr.dynamics: api/dynamics.md
+      - parallel_lqr.settle: api/settle.md
       - parallel_lqr.tangent: api/tangent.md
       - parallel_lqr.idle: api/idle.md
       - parallel_lqr.scale: api/scale.md

@@ -23,7 +23,7 @@ the reference; modules named here that do not exist yet are placed already.
 2. numerics: linalg, integration, records, assembly
 3. description: description, urdf, joints, sdf, registry, trajectory
 4. robot: robot, tangent, scale, idle
-5. dynamics: dynamics
+5. dynamics: dynamics, settle
 6. controllers: lqr, ct, estimation | simulation: plant, simulation, mujoco
 7. policies: preload | analysis: singularities
 8. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export

@@ -53,6 +53,14 @@ IDLE_TOL = 1e-2
 a motion counted as idle.  Exactly idle motions are at ~1e-15; Gepetto's
 nearly idle rods at ~1e-4; a genuine passive mechanism at ~1."""
 
+IDLE_NEUTRAL = 1e-3
+"""Idle modes whose eigenvalue is below this in magnitude [rad/s] are neutral:
+left out of the design (in 5 s they move by less than 0.5 %).  Faster idle
+modes (a spinning rod whose centre of mass is off its axis is a pendulum) are
+coupled to the rest by gravity or inertia and are controlled with the others
+(:func:`parallel_lqr.lqr.split_linearization`); settling
+(:mod:`parallel_lqr.settle`) leaves no idle motion unstable faster than this."""
+
 PART_TOL = 1e-3
 """A joint (body) takes part in the idle motions when its speed (twist) is above
 PART_TOL times the largest one."""
@@ -274,96 +282,3 @@ def split_tangent(
     left, sv, _ = np.linalg.svd(basis.T @ w, full_matrices=True)
     rank = int(np.sum(sv > RANK_TOL * max(1.0, sv[0])))
     return basis @ left[:, rank:], basis @ left[:, :rank]
-
-
-@dataclass(frozen=True)
-class IdleRest:
-    """A configuration moved along the idle motions to where gravity holds them.
-
-    Attributes
-    ----------
-    q:
-        The settled configuration (assembled).
-    moved:
-        Largest joint change from the given configuration [rad or m].
-    torque:
-        Largest remaining gravity torque along an idle direction [N m].
-    """
-
-    q: np.ndarray
-    moved: float
-    torque: float
-
-
-def rest_along_idle(
-    robot: ParallelRobot, q: np.ndarray, *, tol: float = 1e-14, max_iter: int = 100
-) -> IdleRest:
-    """Move q along the idle motions to a minimum of the potential energy.
-
-    No actuator acts on an idle motion (S^T z = 0) and no loop force does
-    (J z = 0), so a holding equilibrium exists only where gravity has no
-    component along them, Z^T tau_g(q) = 0.  A rod whose centre of mass is off
-    its spin axis (nearly idle) must hang; an exactly idle one feels nothing and
-    is left where it is.  The iteration descends the potential energy V along
-    the idle directions (tau_g = dV/dq): Newton steps on Z^T tau_g when its
-    Jacobian along Z is positive definite (a minimum, the rod hanging), else
-    gradient steps, each with a backtracking line search on V (on the torque
-    near the minimum), each new configuration projected back onto the loops.
-    """
-    idle = find_idle_motions(robot)
-    model, data = robot.model, robot.data
-    q0 = q = robot._check_q(q).copy()
-
-    def gravity_along(qc: np.ndarray, z: np.ndarray) -> np.ndarray:
-        return z.T @ pin.computeGeneralizedGravity(model, data, qc)
-
-    def potential(qc: np.ndarray) -> float:
-        return float(pin.computePotentialEnergy(model, data, qc))
-
-    if idle.dim == 0:
-        return IdleRest(q, 0.0, 0.0)
-    scale = max(robot_size(robot, q) * 9.81 * sum(i.mass for i in model.inertias), 1e-12)
-    rows = _Rows(robot)
-
-    def directions(qc: np.ndarray) -> np.ndarray:
-        # the actuator-locked motions themselves when they are the idle ones
-        # (nearly idle motions move connection points slightly, and gravity
-        # must vanish along the exact directions no actuator reaches)
-        k = _locked(robot, qc, rows)[0]
-        return k if k.shape[1] == idle.dim else idle_velocities(robot, qc)
-
-    for _ in range(max_iter):
-        z = directions(q)
-        grad = gravity_along(q, z)
-        if np.abs(grad).max() < tol * scale:
-            break
-        h = 1e-6
-        hess = np.column_stack(
-            [
-                (gravity_along(pin.integrate(model, q, h * z[:, i]), z) - grad) / h
-                for i in range(z.shape[1])
-            ]
-        )
-        hess = 0.5 * (hess + hess.T)
-        if np.linalg.eigvalsh(hess).min() > 0:
-            step = -np.linalg.solve(hess, grad)
-        else:
-            step = -grad / max(np.abs(hess).max(), 1e-12 * scale)
-        step *= min(1.0, 0.5 / max(np.abs(step).max(), 1e-300))  # at most 0.5 rad at once
-        v0, g0, alpha = potential(q), float(np.abs(grad).max()), 1.0
-        while alpha > 1e-6:
-            trial = robot.project_configuration(pin.integrate(model, q, alpha * (z @ step)))
-            # descend V; near the minimum, where V is flat to round-off, the
-            # gravity torque along the idle motions must fall instead
-            if potential(trial) < v0 - 1e-12 * scale or (
-                np.abs(gravity_along(trial, directions(trial))).max() < g0
-                and potential(trial) <= v0 + 1e-9 * scale
-            ):
-                break
-            alpha *= 0.5
-        else:
-            break
-        q = trial
-    z = directions(q)
-    moved = float(np.abs(pin.difference(model, q0, q)).max())
-    return IdleRest(q, moved, float(np.abs(gravity_along(q, z)).max()))

@@ -32,7 +32,7 @@ import scipy.linalg
 
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import ControllerError, NotStabilizableError, RobotDescriptionError
-from parallel_lqr.idle import find_idle_motions, split_tangent
+from parallel_lqr.idle import IDLE_NEUTRAL, find_idle_motions, split_tangent
 from parallel_lqr.joints import unit_label
 from parallel_lqr.linalg import index_order, numerical_rank
 from parallel_lqr.scale import robot_scale, scaled_weights
@@ -56,12 +56,6 @@ IDLE_CONTROL_MARGIN = 2e-3
 its relative PBH margin is at least this (a rod coupled to a crank by design:
 6.9e-3), and left out when it is weakly controllable (Gepetto's talos_like and
 wl16_like rods, 10 g on a 13 kg leg: 3.5e-4 to 6.5e-4)."""
-
-IDLE_NEUTRAL = 1e-3
-"""Idle modes whose eigenvalue is below this in magnitude [rad/s] are neutral:
-left out of the design (in 5 s they move by less than 0.5 %).  Faster idle
-modes (a spinning rod whose centre of mass is off its axis is a pendulum) are
-coupled to the rest by gravity or inertia and are controlled with the others."""
 
 
 # --------------------------------------------------------------------- weights

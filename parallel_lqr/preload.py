@@ -27,8 +27,8 @@ import numpy as np
 
 from parallel_lqr.dynamics import Equilibrium, dynamics_of
 from parallel_lqr.errors import NotStabilizableError
-from parallel_lqr.idle import rest_along_idle
 from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.settle import rest_along_idle
 from parallel_lqr.simulation import Disturbance, SimulationOptions, simulate
 
 if TYPE_CHECKING:
@@ -55,10 +55,11 @@ def holding_equilibrium(
     and pose by simulated pushes, then remembered here).
 
     A named pose of a robot with nearly idle motions that gravity moves (a
-    rod whose centre of mass is off its spin axis) is first moved along them
-    to where gravity holds them (:func:`parallel_lqr.idle.rest_along_idle`):
-    no actuator can.  Exactly idle motions, and robots without any, keep
-    the pose as it is.
+    rod whose centre of mass is off its spin axis) is first moved along them,
+    with the actuated joints held, to a minimum of the potential energy
+    (:func:`parallel_lqr.settle.rest_along_idle`): no actuator can hold them
+    elsewhere.  Exactly idle motions, and robots without any, keep the pose as
+    it is.
 
     Parameters
     ----------

@@ -254,6 +254,12 @@ def rssr_rod_offset() -> ParallelRobot:
 
 
 @pytest.fixture(scope="session")
+def rssr_skew() -> ParallelRobot:
+    """The RSSR linkage whose ball axes miss each other: a nearly idle spin that drags the rocker."""
+    return load_robot(DATA / "rssr_skew.yaml")
+
+
+@pytest.fixture(scope="session")
 def ball_five_bar() -> ParallelRobot:
     """The shipped five-bar with its left elbow a ball joint: the left forearm spins idly."""
     return load_robot(ROOT / "robots" / "five_bar" / "five_bar_ball.yaml")

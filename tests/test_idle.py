@@ -9,11 +9,12 @@ import pytest
 from parallel_lqr import NotStabilizableError
 from parallel_lqr.cases import HoldOptions, hold_run
 from parallel_lqr.dynamics import dynamics_of
-from parallel_lqr.idle import find_idle_motions, idle_velocities, rest_along_idle, split_tangent
+from parallel_lqr.idle import find_idle_motions, idle_velocities, split_tangent
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.report import check_report
 from parallel_lqr.robot import LWA
+from parallel_lqr.settle import rest_along_idle
 from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
 
@@ -193,11 +194,22 @@ def test_check_of_a_robot_without_poses_holds_and_observes_the_settled_rod(tmp_p
     from .conftest import DATA
 
     # the rod's centre of mass beside its spin axis at the URDF zero, and no named pose:
-    # check must settle the rod for the observability test too, as for the LQR
+    # check must settle the rod for the observability test too, as for the LQR.  The
+    # joint origins are turned so that the zero is the (regular) home pose.
     urdf = (DATA / "rssr_rod_offset.urdf").read_text()
-    off = urdf.replace('<origin xyz="0.35 0 -0.01"', '<origin xyz="0.35 0.01 0"')
-    assert off != urdf
-    (tmp_path / "rssr_rod_offset.urdf").write_text(off)
+    for old, new in [
+        ('<origin xyz="0.35 0 -0.01"', '<origin xyz="0.35 0.01 0"'),
+        ('<origin xyz="0.2 0 0" rpy="0 0 0"/>', '<origin xyz="0.2 0 0" rpy="0 0 -1.85"/>'),
+    ]:
+        assert old in urdf
+        urdf = urdf.replace(old, new)
+    for joint, rpy in [("crank_joint", "0 0 1.5708"), ("ball_a_y", "0 -0.44 0")]:
+        head, tail = urdf.split(f'<joint name="{joint}"')
+        tail = tail.replace(
+            '<origin xyz="0 0 0" rpy="0 0 0"/>', f'<origin xyz="0 0 0" rpy="{rpy}"/>', 1
+        )
+        urdf = head + f'<joint name="{joint}"' + tail
+    (tmp_path / "rssr_rod_offset.urdf").write_text(urdf)
     data = yaml.safe_load((DATA / "rssr_rod_offset.yaml").read_text())
     del data["poses"]
     (tmp_path / "r.yaml").write_text(yaml.safe_dump(data))
@@ -205,8 +217,8 @@ def test_check_of_a_robot_without_poses_holds_and_observes_the_settled_rod(tmp_p
     assert dynamics_of(robot).equilibrium(robot.pose(), check=False).residual > 1.0
     report = check_report(robot)
     assert report["equilibrium"]["holds"]
-    assert report["lqr"]["moved_along_idle"] > 1.0
-    assert report["observability"]["margin"] is not None
+    assert report["lqr"]["moved_along_idle"] == pytest.approx(np.pi / 2)
+    assert report["observability"]["margin"] > 0
     assert "error" not in report["observability"]
 
 
