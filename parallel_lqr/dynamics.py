@@ -47,6 +47,13 @@ from parallel_lqr.robot import LOCAL, LWA
 if TYPE_CHECKING:
     from parallel_lqr.robot import ParallelRobot
 
+# bound once: the fused derivative calls them a dozen times per evaluation
+getFrameJacobian = pin.getFrameJacobian
+computeRNEADerivatives = pin.computeRNEADerivatives
+computeForwardKinematicsDerivatives = pin.computeForwardKinematicsDerivatives
+pointAccelerationDerivatives = pin.getPointClassicAccelerationDerivatives
+skew = pin.skew
+
 EQUILIBRIUM_TOL = 1e-6
 """Relative tolerance of the equilibrium check: a pose counts as held when the best
 holding action leaves an acceleration ||g(x, u)|| of at most EQUILIBRIUM_TOL times
@@ -267,9 +274,15 @@ class ConstrainedDynamics:
         self._proximal = pin.ProximalSettings(1e-12, 1e-10, 20)
         self._max_iter = self._proximal.max_iter
         self._actuated = robot.actuated_v
+        act = robot.actuated_v
+        # a slice when the actuated joints are contiguous: cheaper than fancy indexing
+        contiguous_act = act.size and np.array_equal(act, np.arange(act[0], act[0] + act.size))
+        self._actuated_fast = slice(int(act[0]), int(act[0]) + act.size) if contiguous_act else act
         self._tau = np.zeros(n)  # S u is a selection: written in place, the rest stays 0
         self._u_shape = (robot.nu,)
         self._exact = baumgarte == (0.0, 0.0)
+        self._n = n
+        self._fused_setup()
 
     # --------------------------------------------------------------- forward
     def g(self, x: np.ndarray, u: np.ndarray, external: External = None) -> np.ndarray:
@@ -435,12 +448,204 @@ class ConstrainedDynamics:
 
     # ----------------------------------------------------------- derivatives
     def derivatives(self, x: np.ndarray, u: np.ndarray, external: External = None) -> Linearization:
-        """Exact g, g_x and g_u at (x, u) (see the module docstring)."""
+        """Exact g, g_x and g_u at (x, u) (see the module docstring).
+
+        Without Baumgarte terms this is the fused evaluation of
+        :meth:`_derivatives_fused` (about ten Pinocchio calls); the KKT
+        assembly of :meth:`_derivatives_kkt` is used with Baumgarte terms or
+        when Pinocchio's proximal iterations do not converge.
+        """
         if type(x) is not np.ndarray or x.shape != self._x_shape:
             self.robot.split(x)  # raises the shape error
             x = np.asarray(x, dtype=float)
         q, v = x[: self._nq], x[self._nq :]
-        u = self._check_u(u)
+        if type(u) is not np.ndarray or u.shape != self._u_shape or u.dtype != np.float64:
+            u = self._check_u(u)
+        if self._exact:
+            lin = self._derivatives_fused(q, v, u, external)
+            if lin is not None:
+                return lin
+        return self._derivatives_kkt(q, v, u, external)
+
+    def _fused_setup(self) -> None:
+        """Constants and work arrays of :meth:`_derivatives_fused`.
+
+        Per closure: its frames, the rows of its force in Pinocchio's
+        multipliers, the views of the two joints' external forces, the dual
+        placements that move a closure-frame force to those joints, and where
+        its independent rows go in the KKT system.
+        """
+        robot, model, n = self.robot, self.model, self.model.nv
+        r, nu = robot.constraint_rank, robot.nu
+        selected = {int(row): k for k, row in enumerate(robot.rows)}
+        # Pinocchio's external forces, written in place through numpy views of their storage
+        self._fext_vec = pin.StdVec_Force()
+        for _ in range(model.njoints):
+            self._fext_vec.append(pin.Force.Zero())
+        self._fext_items = [self._fext_vec[j] for j in range(model.njoints)]
+        self._fext_views = [item.vector for item in self._fext_items]
+        plan, touched = [], set()
+        for c in robot.closures:
+            ja, dual_a = self._frame_dual[c.frame_a]
+            jb, dual_b = self._frame_dual[c.frame_b]
+            local = [i for i in range(c.size) if c.rows[0] + i in selected]
+            dest = [n + selected[c.rows[0] + i] for i in local]
+            if local and np.all(np.diff(local) == 1) and np.all(np.diff(dest) == 1):
+                src: slice | np.ndarray = slice(local[0], local[-1] + 1)
+                dst: slice | np.ndarray = slice(dest[0], dest[-1] + 1)
+            else:
+                src, dst = np.array(local, dtype=int), np.array(dest, dtype=int)
+            # a joint's force is written by its first closure side and added to by the others
+            first_a, first_b = ja not in touched, jb not in touched and jb != ja
+            touched |= {ja, jb}
+            plan.append(
+                (
+                    c.frame_a,
+                    c.frame_b,
+                    c.size,
+                    slice(c.rows[0], c.rows[0] + c.size),
+                    self._fext_views[ja],
+                    self._fext_views[jb],
+                    first_a,
+                    first_b,
+                    np.ascontiguousarray(dual_a[:, : c.size]),
+                    np.ascontiguousarray(-dual_b[:, : c.size]),
+                    src,
+                    dst,
+                    self._frame_parent[c.frame_a],
+                    self._frame_parent[c.frame_b],
+                )
+            )
+        self._closure_plan = plan
+        self._closure_joints = touched
+        self._external_joints: set[int] = set()  # joints loaded by external wrenches last call
+        self._kkt_lower = np.zeros((n + r, n + r))  # lower triangle and diagonal used
+        # the constant parts of the derivative solve's right-hand side: S for u, 0 below
+        self._rhs = np.zeros((n + r, 2 * n + nu))
+        self._rhs[:n, 2 * n :] = robot.S
+        self._out_shape = (2 * n, 2 * n + nu)
+        self._out_top = np.hstack([np.zeros((n, n)), np.eye(n), np.zeros((n, nu))])
+
+    def _derivatives_fused(
+        self, q: np.ndarray, v: np.ndarray, u: np.ndarray, external: External
+    ) -> Linearization | None:
+        """g, g_x, g_u from one ``constraintDynamics``, one ``computeRNEADerivatives``
+        with the constraint forces as external forces, one kinematics-derivatives
+        pass and one solve; ``None`` when the proximal iterations do not converge.
+
+        The KKT derivative system is the one of :meth:`_derivatives_kkt`, with
+        the multipliers held in other axes: Pinocchio's own for the closures
+        (each closure's force in the axes of its frame a, so turning with body
+        a), world axes for external wrenches.  Holding a multiplier in other
+        axes changes d(J^T lam)/dq by J^T (dR lam), a term in the range of J^T
+        that only changes d(lam)/dq: d(a)/dq is the same.  Pinocchio's RNEA
+        derivatives hold an external force fixed on its body; the force on body
+        b turns with body a instead, whence the term J_b^T [f_b]x (J_w,b -
+        J_w,a) (and J_w,b^T [m_b]x (J_w,b - J_w,a) for a moment), with J_b the
+        point Jacobian of frame b and J_w the bodies' angular Jacobians, all in
+        world axes.
+        """
+        model, n = self.model, self._n
+        dp = self.data_pin
+        tau = self._tau
+        tau[self._actuated_fast] = u
+        wrenches = self._wrenches(external) if external else None
+        if wrenches:
+            for fid, w in wrenches:
+                tau = tau + pin.computeFrameJacobian(model, dp, q, fid, LWA).T @ w
+        settings = self._proximal
+        a = pin.constraintDynamics(
+            model, dp, q, v, tau, self._pin_models_vec, self._pin_datas_vec, settings
+        )
+        if settings.iter >= self._max_iter:
+            return None
+        lam_all = dp.lambda_c  # each closure's force in its frame-a axes, all rows
+        kkt, rhs, omf = self._kkt_lower, self._rhs, dp.oMf
+        top = None  # J_b^T [f_b]x (J_w,a - J_w,b), summed over the closures
+        for closure in self._closure_plan:
+            fa, fb, size, rows, view_a, view_b, first_a, first_b, dual_a, ndual_b, src, dst = (
+                closure[:12]
+            )
+            jac_a = getFrameJacobian(model, dp, fa, LWA)
+            jac_b = getFrameJacobian(model, dp, fb, LWA)
+            if type(dst) is slice:
+                np.subtract(jac_a[src], jac_b[src], out=kkt[dst, :n])
+            else:
+                kkt[dst, :n] = jac_a[src] - jac_b[src]
+            lam = lam_all[rows]
+            if first_a:
+                np.matmul(dual_a, lam, out=view_a)
+            else:
+                view_a += dual_a @ lam
+            rot_a, rot_b_t = omf[fa].rotation, omf[fb].rotation.T
+            relative = jac_a[3:] - jac_b[3:]
+            if size == 3:
+                f_b = rot_a @ lam  # minus the world force on b
+                local_b = rot_b_t @ f_b
+                term = jac_b[:3].T @ (skew(f_b) @ relative)
+            else:
+                f_b, m_b = rot_a @ lam[:3], rot_a @ lam[3:]
+                local_b = np.concatenate((rot_b_t @ f_b, rot_b_t @ m_b))
+                term = jac_b[:3].T @ (skew(f_b) @ relative) + jac_b[3:].T @ (skew(m_b) @ relative)
+            if first_b:
+                np.matmul(ndual_b, local_b, out=view_b)
+            else:
+                view_b += ndual_b @ local_b
+            top = term if top is None else top + term
+        views = self._fext_views
+        for jid in self._external_joints:  # forces that went away, or are added to below
+            if jid not in self._closure_joints:
+                views[jid][:] = 0.0
+        self._external_joints = set()
+        if wrenches:  # world-fixed wrenches: the correction of _derivatives_kkt
+            for fid, w in wrenches:
+                joint, dual = self._frame_dual[fid]
+                if joint not in self._closure_joints and joint not in self._external_joints:
+                    views[joint][:] = 0.0
+                self._external_joints.add(joint)
+                jac = getFrameJacobian(model, dp, fid, LWA)
+                rot_t = omf[fid].rotation.T
+                jw = jac[3:]
+                term = jac[:3].T @ (skew(w[:3]) @ jw) + jw.T @ (skew(w[3:]) @ jw)
+                top = term if top is None else top + term
+                views[joint] += dual @ np.concatenate((rot_t @ w[:3], rot_t @ w[3:]))
+        data = self.data_d
+        dtau_dq, dtau_dv, mass = computeRNEADerivatives(model, data, q, v, a, self._fext_vec)
+        if top is None:
+            np.negative(dtau_dq, out=rhs[:n, :n])
+        else:
+            np.subtract(top, dtau_dq, out=rhs[:n, :n])  # -dr1/dq
+        np.negative(dtau_dv, out=rhs[:n, n : 2 * n])  # -dr1/dv
+        kkt[:n, :n] = mass
+        computeForwardKinematicsDerivatives(model, data, q, v, a)
+        for fa, fb, size, _, _, _, _, _, _, _, src, dst, parent_a, parent_b in self._closure_plan:
+            if size == 3:
+                _, dq_a, dv_a, _ = pointAccelerationDerivatives(model, data, *parent_a, LWA)
+                _, dq_b, dv_b, _ = pointAccelerationDerivatives(model, data, *parent_b, LWA)
+            else:
+                dq_a, dv_a = self._acceleration_derivatives(data, fa, size, dp)
+                dq_b, dv_b = self._acceleration_derivatives(data, fb, size, dp)
+            if type(dst) is slice:
+                np.subtract(dq_b[src], dq_a[src], out=rhs[dst, :n])  # -dr2/dq
+                np.subtract(dv_b[src], dv_a[src], out=rhs[dst, n : 2 * n])  # -dr2/dv
+            else:
+                rhs[dst, :n] = dq_b[src] - dq_a[src]
+                rhs[dst, n : 2 * n] = dv_b[src] - dv_a[src]
+        _, _, sol, info = _sysv(kkt, rhs, lower=1)
+        if info != 0:
+            full = np.tril(kkt) + np.tril(kkt, -1).T
+            sol = np.linalg.lstsq(full, rhs, rcond=None)[0]
+        # g_x and g_u side by side in one fresh array: [0, I, 0] above, the solve below
+        out = np.empty(self._out_shape)
+        out[:n] = self._out_top
+        out[n:] = sol[:n]
+        return Linearization(np.concatenate((v, a)), out[:, : 2 * n], out[:, 2 * n :])
+
+    def _derivatives_kkt(
+        self, q: np.ndarray, v: np.ndarray, u: np.ndarray, external: External
+    ) -> Linearization:
+        """Exact g, g_x and g_u by assembling the KKT system and its derivative
+        from Pinocchio primitives, with the multipliers held in world axes."""
         model, robot, n = self.model, self.robot, self.model.nv
         kkt, j, gamma, h = self._terms(q, v)
         wrenches = self._wrenches(external) if external else []
@@ -529,10 +734,12 @@ class ConstrainedDynamics:
         return Linearization(np.concatenate([v, a]), g_x, g_u)
 
     def _acceleration_derivatives(
-        self, data: pin.Data, fid: int, size: int
+        self, data: pin.Data, fid: int, size: int, kin: pin.Data | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """d/dq and d/dv (a held) of the closure-point acceleration used in gamma."""
+        """d/dq and d/dv (a held) of the closure-point acceleration used in gamma;
+        ``kin`` holds the frame Jacobians and placements at q (default ``self.data``)."""
         model = self.model
+        kin = self.data if kin is None else kin
         joint, placement = self._frame_parent[fid]
         _, lin_dq, lin_dv, _ = pin.getPointClassicAccelerationDerivatives(
             model, data, joint, placement, LWA
@@ -541,8 +748,8 @@ class ConstrainedDynamics:
             return lin_dq, lin_dv
         _, a_dq, a_dv, _ = pin.getFrameAccelerationDerivatives(model, data, fid, LOCAL)
         alpha_local = pin.getFrameAcceleration(model, data, fid, LOCAL).angular
-        jl = pin.getFrameJacobian(model, self.data, fid, LOCAL)  # frame kinematics of _terms
-        rot = self.data.oMf[fid].rotation
+        jl = pin.getFrameJacobian(model, kin, fid, LOCAL)  # frame kinematics at q
+        rot = kin.oMf[fid].rotation
         # world angular acceleration = R alpha_local; d(R w)/dq = R (dw/dq - [w]x J_w)
         ang_dq = rot @ (a_dq[3:] - pin.skew(alpha_local) @ jl[3:])
         ang_dv = rot @ a_dv[3:]
