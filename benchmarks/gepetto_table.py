@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -55,6 +56,7 @@ def robot_row(yaml_path: Path, duration: float) -> dict[str, Any]:
         row["check_time"] = time.perf_counter() - start
     except ParallelLQRError as exc:
         row["error"] = str(exc)
+        row["check_time"] = time.perf_counter() - start  # until it gave up
         return row
     lqr = report["lqr"]
     poles = lqr["closed_loop_poles"]
@@ -103,7 +105,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     lines = []
     for r in rows:
         if "nq" not in r:
-            lines.append(f"| {r['robot']} | {r.get('error', '')} |" + " |" * 10)
+            took = f"{r['check_time']:.2f}" if "check_time" in r else ""
+            lines.append(f"| {r['robot']} | {r.get('error', '')} |" + " |" * 9 + f" {took} |")
             continue
         slow = "-" if r["slowest_pole"] is None else f"{r['slowest_pole']:.3g}"
         push = f"{r['push']:.3g} at {r['push_frame']}" if "push" in r else "-"
@@ -131,11 +134,15 @@ def main(argv: list[str] | None = None) -> int:
     if (base / "robots").is_dir():
         base = base / "robots"
     rows = []
+    load = [os.getloadavg()[0]]
     for name in args.robot or ROBOTS:
         row = robot_row(base / name / "robot.yaml", args.duration)
         print(json.dumps(row, default=_json), file=sys.stderr, flush=True)
         rows.append(row)
+    load.append(os.getloadavg()[0])
     print(markdown(rows))
+    # the check times depend on what else runs on the machine: say how busy it was
+    print(f"\nload average (1 min) {load[0]:.1f} at the start, {load[1]:.1f} at the end")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2, default=_json))
     return 0
