@@ -889,7 +889,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from parallel_lqr import planning
-    from parallel_lqr.cases import by_unit
     from parallel_lqr.errors import PlanningError, TrajectoryError
     from parallel_lqr.robot import load_robot
 
@@ -931,8 +930,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     plan = problem.solve(robot, progress=not args.json)
     summary = planning.plan_summary(robot, plan, problem)
     summary["task"] = task
-    summary["max_action_by_unit"] = by_unit(plan.trajectory.actions, robot.actuator_units)
-    failure = planning.plan_failure(plan, problem)
+    failure = planning.plan_failure(plan, problem, robot.actuator_units)
     path = plan.trajectory.save(args.out) if plan.trajectory.states.size else None
     summary["file"] = None if path is None else str(path)
     if args.json:

@@ -223,6 +223,22 @@ def find_singular_poses(
     )
 
 
+def nearest_singular_configuration(
+    robot: ParallelRobot, q: np.ndarray, *, tol: float = SINGULAR_TOL
+) -> np.ndarray | None:
+    """A forward-singular configuration near ``q``: the descent of step 2 from one seed.
+
+    Minimum-norm Newton steps on the signed measure head for the nearest point
+    of the singular set, so the result keeps the working mode of ``q`` (unlike
+    the spread of :func:`find_singular_poses`, whose random seeds land
+    anywhere).  None when the descent ends off the set.
+    """
+    if not robot.closures or robot.passive_v.size == 0:
+        return None
+    found = _descend(robot, np.asarray(q, dtype=float))
+    return found if found is not None and _is_singular(robot, found, tol) else None
+
+
 def singular_pose_names(robot: ParallelRobot, count: int, prefix: str = "singular") -> list[str]:
     """``count`` pose names ``prefix_1``, ``prefix_2``, ... not used by the description."""
     names, k = [], 1

@@ -297,6 +297,31 @@ def test_goal_terms_check_their_arguments(five_bar):
         P.plan_shooting(five_bar, rollout.states[0], [object()], 0.01, 2)
 
 
+def test_mode_stay_is_met_only_by_a_window_without_a_crossing(five_bar):
+    times = np.linspace(0.0, 1.0, 11)
+    signs = np.linspace(0.5, -0.5, 11)  # one crossing, at 0.5 s
+    states = np.tile(five_bar.state(five_bar.pose("home")), (11, 1))
+    rollout = P.Rollout(times, states, np.zeros((11, five_bar.nu)), signs)
+    before = P.ModeStay(+1, stop=0.3, margin=0.1, tol=0.05)
+    across = P.ModeStay(+1, stop=0.7, margin=0.1, tol=0.05)
+    after = P.ModeStay(-1, start=0.8, margin=0.1, tol=0.05)
+    assert before.residuals(five_bar, rollout) == pytest.approx([0.0])
+    assert after.residuals(five_bar, rollout) == pytest.approx([0.0])
+    # min depth over the window is -0.2 (the wrong side): (0.1 + 0.2) / 0.05
+    assert across.residuals(five_bar, rollout) == pytest.approx([6.0])
+    # met (|r| <= 1) means the depth stayed above margin - tol > 0: no crossing
+    assert P.ModeStay(+1, stop=0.4, margin=0.1, tol=0.05).residuals(
+        five_bar, rollout
+    ) == pytest.approx([0.0])
+
+
+def test_mode_stay_refuses_a_tolerance_that_would_allow_a_crossing():
+    with pytest.raises(TrajectoryError, match="0 < tol < margin"):
+        P.ModeStay(+1, margin=0.1, tol=0.1)
+    with pytest.raises(TrajectoryError, match=r"\+1 or -1"):
+        P.ModeStay(2)
+
+
 def test_throw_task_needs_the_five_bar(spatial_robot):
     with pytest.raises(TrajectoryError, match="needs the five-bar"):
         P.throw_task(spatial_robot)

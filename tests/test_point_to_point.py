@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -185,3 +186,184 @@ def test_two_rpr_plan_with_prismatic_actuators_is_tracked_and_its_singular_line_
     assert report.tracked
     search = find_singular_poses(robot, samples=8, seed=0, max_poses=4)
     assert search.poses and all(p.singularity_measure < 1e-8 for p in search.poses)
+
+
+# --------------------------------------------------------------- crossing the locus (#17)
+CROSSINGS = {"rrr_3": 1, "two_rpr": 1, "four_bar": 0, "delta": 0}
+"""Forward-singularity crossings of each shipped plan: one where the mechanism has a forward
+singularity within its joint limits, none where it has not (robots/make_plans.py says why)."""
+
+
+@pytest.fixture(scope="module", params=sorted(CROSSINGS))
+def shipped_plan(request):
+    from parallel_lqr.cli import _default_reference
+
+    robot = load_robot(request.param)
+    reference = Trajectory.load(_default_reference(robot), nx=robot.nx, nu=robot.nu)
+    return robot, reference
+
+
+def test_each_shipped_plan_crosses_the_locus_where_the_mechanism_allows(shipped_plan):
+    robot, reference = shipped_plan
+    crossings = planning.singularity_crossings(robot, reference)
+    assert len(crossings) == CROSSINGS[robot.name]
+    assert reference.meta["success"]
+    assert reference.meta["crossings"] == pytest.approx(crossings)
+    # rest to rest, on the manifold F(x) = 0 at every sample, within the URDF limits
+    for x in (reference.states[0], reference.states[-1]):
+        assert np.abs(robot.split(x)[1]).max() < 0.05
+    assert max(np.abs(robot.state_constraint(x)).max() for x in reference.states) < 1e-8
+    for name, (lo, hi) in robot.position_limits().items():
+        idx = robot.model.joints[robot.model.getJointId(name)].idx_q
+        assert lo <= reference.states[:, idx].min() and reference.states[:, idx].max() <= hi
+
+
+def test_each_shipped_plan_is_tracked_by_the_lqr_under_the_default_pushes(shipped_plan):
+    robot, reference = shipped_plan
+    report = track_run(robot, reference, TrackOptions(seed=1))
+    assert report.tracked, report.to_dict()
+    assert report.diverged_at is None
+    assert report.result.residuals.max() < 1e-8  # the plant stays on the manifold
+
+
+@pytest.mark.parametrize("name", ["rrr_3", "two_rpr"])
+def test_computed_torque_diverges_at_the_crossing_the_lqr_tracks_through(name):
+    from parallel_lqr.cli import _default_reference
+
+    robot = load_robot(name)
+    reference = Trajectory.load(_default_reference(robot), nx=robot.nx, nu=robot.nu)
+    (crossing,) = planning.singularity_crossings(robot, reference)
+    lqr = track_run(robot, reference, TrackOptions(seed=1))
+    ct = track_run(robot, reference, TrackOptions(seed=1, controller="ct"))
+    assert lqr.tracked and not ct.tracked
+    # computed torque inverts the dynamics, which has no bounded solution on the locus
+    assert ct.max_commanded_action > 1e3 * np.abs(reference.actions).max()
+    assert lqr.max_action < 2 * np.abs(reference.actions).max()
+    # and diverges right there (2 ms after the crossing on both robots, seed 1)
+    assert crossing <= ct.diverged_at < crossing + 0.01
+
+
+def test_two_rpr_plan_through_the_line_of_its_pivots_crosses_once_and_prints_newtons(
+    tmp_path, capsys
+):
+    out = tmp_path / "below.npz"
+    status = main(
+        [
+            "plan", "two_rpr", "--from", "home", "--to", "below", "--duration", "1",
+            "--iterations", "30", "--out", str(out), "--json",
+        ]
+    )  # fmt: skip
+    assert status == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["success"] and len(summary["singularity_crossings"]) == 1
+    assert summary["actuator_units"] == {"p1": "N", "p2": "N"}
+    assert set(summary["max_action_by_unit"]) == {"N"}
+    assert summary["max_action_by_unit"]["N"] == pytest.approx(summary["max_action"])
+    robot = load_robot("two_rpr")
+    plan = Trajectory.load(out, nx=robot.nx, nu=robot.nu)
+    assert planning.singularity_crossings(robot, plan) == pytest.approx(
+        summary["singularity_crossings"], abs=1e-4
+    )
+    # the text says N for the prismatic actuators (and the crossing time)
+    again = tmp_path / "again.npz"
+    main(["plan", "two_rpr", "--to", "below", "--iterations", "30", "--out", str(again)])
+    text = capsys.readouterr().out
+    assert re.search(r"singularity crossings at 0\.\d{3} s, max \|u\| [\d.]+ N, ", text), text
+
+
+def test_plan_text_keeps_n_m_for_revolute_actuators_and_says_no_crossing(tmp_path, capsys):
+    out = tmp_path / "plan.npz"
+    main(["plan", "four_bar", "--to", "upright", "--iterations", "6", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert re.search(r"no singularity crossing, max \|u\| [\d.]+ N m, ", text), text
+
+
+def test_a_bound_below_a_prismatic_holding_force_is_named_in_newtons():
+    robot = load_robot("two_rpr")
+    with pytest.raises(PlanningError, match=r"needs 9\.22 N, 9\.22 N on p1, p2, beyond 5 N, 5 N"):
+        planning.point_to_point_task(
+            robot, robot.pose("home"), robot.pose("below"), duration=1.0, bound=5.0
+        )
+
+
+def test_the_guess_for_one_crossing_keeps_each_mode_between_the_crossings():
+    robot = load_robot("rrr_3")
+    problem = planning.point_to_point_task(
+        robot, robot.pose("home"), robot.pose("twisted"), duration=1.0
+    )
+    stays = [g for g in problem.goal if isinstance(g, planning.ModeStay)]
+    assert [g.mode for g in stays] == [1, -1]
+    # a gap around the crossing the guess path makes, inside the motion
+    assert 0.0 < stays[0].stop < stays[1].start < 1.0
+    assert problem.options["meta"]["requested_crossings"] == 1
+    # joint limits are goal terms too
+    assert {g.joint for g in problem.goal if isinstance(g, planning.JointRange)} == set(
+        robot.position_limits()
+    )
+
+
+@pytest.mark.slow
+def test_rrr_3_plan_turning_the_platform_crosses_exactly_once_and_meets_its_goal():
+    robot = load_robot("rrr_3")
+    problem = planning.point_to_point_task(
+        robot, robot.pose("home"), robot.pose("twisted"), duration=1.0, max_iterations=30
+    )
+    plan = problem.solve(robot)
+    assert plan.success
+    assert len(plan.crossings) == 1
+    assert planning.plan_failure(plan, problem, robot.actuator_units) is None
+
+
+def test_the_delta_has_no_forward_singularity_within_its_joint_limits():
+    """The claim of robots/make_plans.py: motors over their whole range (a 5 x 5 x 5 grid,
+    corners included), each configuration continued from home with the motors locked."""
+    import itertools
+
+    robot = load_robot("delta")
+    act = [robot.configuration_names.index(n) for n in robot.actuated_names]
+    home = robot.pose("home")
+    limits = robot.position_limits()
+    low, high = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    grid = np.linspace(low[act[0]], high[act[0]], 5)
+    smallest = np.inf
+    for motors in itertools.product(grid, repeat=3):
+        q = home
+        for s in np.linspace(0.1, 1.0, 10):
+            q = _locked_motor_assembly(robot, q, (1 - s) * home[act] + s * np.array(motors))
+        assert np.abs(robot.residual(q)).max() < 1e-10
+        for name, (lo, hi) in limits.items():
+            idx = robot.model.joints[robot.model.getJointId(name)].idx_q
+            assert lo - 1e-9 <= q[idx] <= hi + 1e-9, name
+        smallest = min(smallest, robot.singularity_measure(q))
+    assert 0.08 < smallest < robot.singularity_measure(home)
+    with pytest.raises(PlanningError, match="no crossing possible|crossing"):
+        planning.point_to_point_task(
+            robot, home, end_effector=(0.05, 0.03, -0.45), duration=1.0, crossings=1
+        )
+
+
+def test_the_four_bar_crank_sweep_stays_away_from_a_forward_singularity():
+    robot = load_robot("four_bar")
+    q = robot.pose("home")
+    smallest = np.inf
+    for crank in np.linspace(1.0, 1.0 + 2 * np.pi, 361):
+        q = _locked_motor_assembly(robot, q, np.array([crank]))
+        smallest = min(smallest, robot.singularity_measure(q))
+    assert smallest == pytest.approx(0.19696, abs=1e-4)
+
+
+def _locked_motor_assembly(robot, q, motors):
+    """Close the loops with the actuated joints held at ``motors``: Newton on the passive ones."""
+    act = [robot.configuration_names.index(n) for n in robot.actuated_names]
+    q = np.array(q, dtype=float)
+    q[act] = motors
+    for _ in range(30):
+        r = robot.residual(q)
+        if np.abs(r).max() < 1e-12:
+            break
+        step = np.zeros(robot.nv)
+        step[robot.passive_v] = -np.linalg.lstsq(
+            robot.constraint_jacobian(q)[:, robot.passive_v], r, rcond=None
+        )[0]
+        q = robot.integrate(q, step)
+    return q

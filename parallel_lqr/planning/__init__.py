@@ -21,7 +21,7 @@ Modules, in the order they build on each other:
   :func:`lowest_configuration`.
 * :mod:`~parallel_lqr.planning.crossings`: :func:`singularity_crossings`.
 * :mod:`~parallel_lqr.planning.goals`: the goal terms :class:`FrameGoal`,
-  :class:`ModeVisit`, :class:`JointRange`.
+  :class:`ModeVisit`, :class:`ModeStay`, :class:`JointRange`.
 * :mod:`~parallel_lqr.planning.shooting`: :func:`plan_shooting`,
   :class:`PlanResult`, :class:`ShootingProblem`.
 * :mod:`~parallel_lqr.planning.tasks`: :func:`throw_task`, the five-bar
@@ -32,7 +32,14 @@ Modules, in the order they build on each other:
 """
 
 from parallel_lqr.planning.crossings import singularity_crossings
-from parallel_lqr.planning.goals import FrameGoal, Goal, GoalTerm, JointRange, ModeVisit
+from parallel_lqr.planning.goals import (
+    FrameGoal,
+    Goal,
+    GoalTerm,
+    JointRange,
+    ModeStay,
+    ModeVisit,
+)
 from parallel_lqr.planning.kinematics import frame_motion, lowest_configuration
 from parallel_lqr.planning.point_to_point import (
     ConfigurationGoal,
@@ -74,6 +81,7 @@ __all__ = [
     "Goal",
     "GoalTerm",
     "JointRange",
+    "ModeStay",
     "ModeVisit",
     "PlanResult",
     "RestGoal",

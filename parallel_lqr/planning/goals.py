@@ -4,6 +4,8 @@
   given time.
 * :class:`ModeVisit`: the sign of det Phi_r, which changes at each
   forward-singularity crossing, must reach a given value inside a window.
+* :class:`ModeStay`: that sign must keep a given value over a whole window
+  (no crossing there).
 * :class:`JointRange`: a path constraint on a joint.
 
 Any object with a ``residuals(robot, rollout)`` method is a goal term
@@ -156,6 +158,59 @@ class ModeVisit:
             inside[int(np.argmin(np.abs(t - start)))] = True
         sign0 = np.sign(rollout.signs[0]) or 1.0
         depth = float(np.max(self.mode * sign0 * rollout.signs[inside]))
+        return np.array([max(0.0, self.margin - depth) / self.tol])
+
+
+@dataclass(frozen=True)
+class ModeStay:
+    """The motion must stay in an assembly mode, by a margin, over a whole time window.
+
+    The path-constraint counterpart of :class:`ModeVisit`: the residual is
+    max(0, margin - min_t mode * sign0 * det Phi_r(t)) / tol over the window,
+    so with ``tol < margin`` a met term (|r| <= 1) means the sign never
+    changes inside the window.  Windows of one mode between the intended
+    crossings keep a plan from dithering on the locus (a pair of extra
+    crossings costs nothing to :class:`ModeVisit` alone).
+
+    Attributes
+    ----------
+    mode:
+        +1 (the starting mode) or -1 (the other one), as in :class:`ModeVisit`.
+    start, stop:
+        The window [s]; ``None`` for the start and the end of the motion.
+    margin:
+        How far from the locus det Phi_r must stay [its units: m^2 for the
+        five-bar].
+    tol:
+        Tolerance on the margin [same units]; below ``margin``.
+    """
+
+    mode: int
+    start: float | None = None
+    stop: float | None = None
+    margin: float = 0.1
+    tol: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.mode not in (-1, 1):
+            raise TrajectoryError(f"ModeStay.mode must be +1 or -1, got {self.mode!r}")
+        if not 0 < self.tol < self.margin:
+            raise TrajectoryError(
+                f"ModeStay needs 0 < tol < margin (so a met term allows no crossing), got "
+                f"margin {self.margin}, tol {self.tol}"
+            )
+
+    def residuals(self, robot: ParallelRobot, rollout: Rollout) -> np.ndarray:
+        if rollout.diverged:
+            return np.array([DIVERGED])
+        t = rollout.times
+        start = t[0] if self.start is None else self.start
+        stop = t[-1] if self.stop is None else self.stop
+        inside = (t >= start - GRID_TOL) & (t <= stop + GRID_TOL)
+        if not inside.any():
+            return np.zeros(1)
+        sign0 = np.sign(rollout.signs[0]) or 1.0
+        depth = float(np.min(self.mode * sign0 * rollout.signs[inside]))
         return np.array([max(0.0, self.margin - depth) / self.tol])
 
 

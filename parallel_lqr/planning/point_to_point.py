@@ -5,16 +5,21 @@
 from rest at a start configuration to rest at a target configuration (or with
 its end effector at a target point), crossing the forward-singularity locus a
 given number of times.  The guess of the torque knots is the inverse dynamics
-along a kinematic path through a forward-singular pose (found by
-:func:`parallel_lqr.singularities.find_singular_poses`), least squares in
-[S, J^T] (u, lambda) = M a + h; single shooting on the forward dynamics then
-makes it feasible (the inverse dynamics itself has no bounded solution on the
-locus, which is why it is only a guess).
+along a kinematic guess path, least squares in [S, J^T] (u, lambda) = M a + h;
+single shooting on the forward dynamics then makes it feasible (the inverse
+dynamics itself has no bounded solution on the locus, which is why it is only
+a guess).  The path is the straight one between the poses when that crosses
+the locus as often as asked; else it swings through one forward-singular
+configuration near it (:func:`_guess_segments`), passing it at speed, along
+the direction it arrives from, as the five-bar's throw passes with momentum.
 
 The mode bookkeeping is the sign of det Phi_r: each crossing flips it, so the
-number N of crossings must have the parity of sign(start) * sign(target);
-:class:`~parallel_lqr.planning.goals.ModeVisit` terms ask for each visit to
-the other side.
+number N of crossings must have the parity of sign(start) * sign(target).
+:class:`~parallel_lqr.planning.goals.ModeStay` terms hold each stretch between
+two expected crossings in its mode, so that the plan crosses exactly N times:
+with visits alone (:class:`~parallel_lqr.planning.goals.ModeVisit`) a pair of
+extra crossings costs nothing, and the 3-RRR's first plans dithered on the
+locus with up to 19 crossings.
 """
 
 from __future__ import annotations
@@ -27,11 +32,12 @@ import pinocchio as pin
 
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import AssemblyError, PlanningError, TrajectoryError
-from parallel_lqr.planning.goals import FrameGoal, ModeVisit
+from parallel_lqr.joints import format_quantity
+from parallel_lqr.planning.goals import FrameGoal, JointRange, ModeStay
 from parallel_lqr.planning.kinematics import _kin_data, frame_motion
 from parallel_lqr.planning.rollout import Rollout
 from parallel_lqr.planning.shooting import PlanResult, ShootingProblem, actuator_bound
-from parallel_lqr.singularities import find_singular_poses
+from parallel_lqr.singularities import find_singular_poses, nearest_singular_configuration
 
 if TYPE_CHECKING:
     from parallel_lqr.robot import ParallelRobot
@@ -214,9 +220,11 @@ def point_to_point_task(
         Actuator bound [N m or N], a number or one per actuator; default the
         URDF effort limits.
     singular:
-        A forward-singular configuration for the guess path (default: the
-        nearest one :func:`~parallel_lqr.singularities.find_singular_poses`
-        finds); only used when N > 0.
+        A forward-singular configuration for the guess path to swing through
+        (default: where the straight path crosses the locus, else the nearest
+        singular configuration to its middle, else the nearest pose
+        :func:`~parallel_lqr.singularities.find_singular_poses` finds); only
+        used when N > 0 and the straight path does not cross N times.
     seed:
         Seed of the perturbation of the initial knots.
     max_iterations:
@@ -246,8 +254,10 @@ def point_to_point_task(
         over = np.abs(eq.u) > limit * (1 + 1e-9)
         if over.any():
             names = [robot.actuated_names[i] for i in np.flatnonzero(over)]
-            needs = ", ".join(f"{abs(u):.4g}" for u in eq.u[over])
-            bounds = ", ".join(f"{b:.4g}" for b in limit[over])
+            units = [robot.actuator_units[i] for i in np.flatnonzero(over)]
+            pairs = list(zip(np.abs(eq.u[over]), limit[over], units, strict=True))
+            needs = ", ".join(f"{u:.4g} {unit}" for u, _, unit in pairs)
+            bounds = ", ".join(f"{b:.4g} {unit}" for _, b, unit in pairs)
             raise PlanningError(
                 f"holding the {name} needs {needs} on {', '.join(names)}, beyond {bounds}",
                 "limits",
@@ -267,49 +277,14 @@ def point_to_point_task(
             f"target), so the number of crossings must be {'even' if same else 'odd'}",
             "no crossing possible",
         )
-    waypoints = [q0]
-    if n_cross:
-        if singular is None:
-            search = find_singular_poses(robot, samples=16, seed=seed, max_poses=8)
-            if not search.poses:
-                raise PlanningError(
-                    f"no crossing possible: the search found no forward singularity of "
-                    f"{robot.name} (smallest singularity measure {search.smallest_measure:.3g})",
-                    "no crossing possible",
-                )
-            middle = robot.integrate(q0, 0.5 * robot.difference(q0, q1))
-            singular = min(
-                (np.asarray(p.configuration) for p in search.poses),
-                key=lambda q: float(np.linalg.norm(robot.difference(middle, q))),
-            )
-        qs = np.asarray(singular, dtype=float)
-        beyond = robot.integrate(qs, 0.5 * robot.difference(q0, qs))
-        try:
-            beyond = robot.project_configuration(beyond)
-        except AssemblyError:
-            beyond = q0
-        for k in range(n_cross):
-            waypoints.append(qs)
-            if k < n_cross - 1:
-                waypoints.append(beyond if k % 2 == 0 else q0)
-    waypoints.append(q1)
     n_knots, search_dt = knot_grid(duration)
-    initial = _inverse_dynamics_guess(robot, waypoints, duration, n_knots, search_dt)
+    segments = _guess_segments(robot, q0, q1, n_cross, singular, seed)
+    times, path = _guess_path(robot, segments, duration, search_dt)
+    initial = _inverse_dynamics_guess(robot, times, path, n_knots)
     initial[0], initial[-1] = holds
     initial = np.clip(initial, -limit, limit)
-    scale = max(abs(s0), abs(s1), 1e-12)
-    goal: list = []
-    for k in range(1, n_cross + 1):
-        width = duration / (n_cross + 1)
-        goal.append(
-            ModeVisit(
-                (-1) ** k,
-                start=(k - 0.5) * width,
-                stop=min(duration, (k + 0.5) * width),
-                margin=0.1 * scale,
-                tol=0.05 * scale,
-            )
-        )
+    goal: list = _mode_terms(robot, times, path, n_cross, s0, s1)
+    goal += _limit_terms(robot, q0, q1)
     if end_effector is not None:
         frame = robot.model.frames[robot.end_effector].name
         goal += [FrameGoal(frame, position=tuple(map(float, end_effector))), RestGoal()]
@@ -342,57 +317,266 @@ def point_to_point_task(
     )
 
 
-def _inverse_dynamics_guess(
-    robot: ParallelRobot,
-    waypoints: list[np.ndarray],
-    duration: float,
-    n_knots: int,
-    step: float,
-) -> np.ndarray:
-    """Knot actions (n_knots, nu) [N m] of the inverse dynamics along a path through waypoints.
+CROSSING_STEP = 0.5
+"""Largest distance [rad or m] a guess path goes past a singular pose before it turns back."""
 
-    The path is piecewise geodesic in q, projected onto the closures, timed by
-    one minimum-jerk profile over its whole length (so it passes the inner
-    waypoints moving); accelerations by central differences; actions from
-    [S, J^T] (u, lambda) = rnea(q, v, a) in least squares.
+
+def _guess_segments(
+    robot: ParallelRobot,
+    q0: np.ndarray,
+    q1: np.ndarray,
+    n_cross: int,
+    singular: np.ndarray | None,
+    seed: int,
+) -> list[list[np.ndarray]]:
+    """The guess path as rest-to-rest segments, each a list of waypoints.
+
+    The straight path q0 -> q1 (geodesic, projected) when it crosses the
+    locus ``n_cross`` times.  Otherwise the path swings through one singular
+    pose qs, along the direction it arrives from (so it crosses the locus
+    transversally, moving): q0 -> qs -> beyond, beyond -> qs -> before, ...,
+    -> qs -> q1, turning back at rest a bounded step on either side of qs.
+    qs is, in this order: ``singular``, a crossing of the straight path, the
+    nearest singular configuration to the path's middle (same working mode),
+    or the nearest of a global search.
+
+    Raises
+    ------
+    PlanningError
+        ``"no crossing possible"`` when no forward singularity is found.
+    """
+    if n_cross == 0:
+        return [[q0, q1]]
+    on_path = _path_crossings(robot, q0, q1)
+    if len(on_path) == n_cross:
+        return [[q0, q1]]
+    qs = singular
+    if qs is None and on_path:
+        qs = on_path[0]
+    middle = robot.integrate(q0, 0.5 * robot.difference(q0, q1))
+    if qs is None:
+        try:
+            qs = nearest_singular_configuration(robot, robot.project_configuration(middle))
+        except AssemblyError:
+            qs = None
+    if qs is None:
+        search = find_singular_poses(robot, samples=16, seed=seed, max_poses=8)
+        if not search.poses:
+            raise PlanningError(
+                f"no crossing possible: the search found no forward singularity of "
+                f"{robot.name} (smallest singularity measure {search.smallest_measure:.3g})",
+                "no crossing possible",
+            )
+        qs = min(
+            (np.asarray(p.configuration) for p in search.poses),
+            key=lambda q: float(np.linalg.norm(robot.difference(middle, q))),
+        )
+    qs = np.asarray(qs, dtype=float)
+    toward = robot.difference(q0, qs)  # the direction the path arrives from
+    norm = float(np.linalg.norm(toward))
+    if norm < 1e-9:  # starting on the locus: leave along the singular set's normal
+        toward = _sign_gradient(robot, qs)
+        norm = float(np.linalg.norm(toward))
+    step = toward * min(0.5 * norm, CROSSING_STEP) / max(norm, 1e-300)
+    sides = []
+    for direction in (1.0, -1.0):
+        try:
+            sides.append(robot.project_configuration(robot.integrate(qs, direction * step)))
+        except AssemblyError:
+            sides.append(q0 if direction < 0 else qs)
+    beyond, before = sides
+    segments, here = [], q0
+    for k in range(n_cross):
+        last = k == n_cross - 1
+        there = q1 if last else (beyond if k % 2 == 0 else before)
+        segments.append([here, qs, there])
+        here = there
+    return segments
+
+
+def _path_crossings(robot: ParallelRobot, q0: np.ndarray, q1: np.ndarray, samples: int = 64):
+    """Where the straight path q0 -> q1 (projected) crosses the locus: singular configurations.
+
+    Sign changes of det Phi_r between samples, each refined by bisection.
+    """
+
+    def at(s: float) -> np.ndarray | None:
+        try:
+            return robot.project_configuration(
+                robot.integrate(q0, s * robot.difference(q0, q1)), max_iter=40
+            )
+        except AssemblyError:
+            return None
+
+    grid = np.linspace(0.0, 1.0, samples + 1)
+    configs = [at(s) for s in grid]
+    signs = [np.sign(robot.singularity_sign(q)) if q is not None else 0.0 for q in configs]
+    out = []
+    for k in range(samples):
+        if signs[k] == 0.0 or signs[k + 1] == 0.0 or signs[k] == signs[k + 1]:
+            continue
+        a, b = grid[k], grid[k + 1]
+        for _ in range(40):
+            m = 0.5 * (a + b)
+            q = at(m)
+            if q is None:
+                break
+            if np.sign(robot.singularity_sign(q)) == signs[k]:
+                a = m
+            else:
+                b = m
+        q = at(0.5 * (a + b))
+        if q is not None:
+            out.append(q)
+    return out
+
+
+def _sign_gradient(robot: ParallelRobot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """d(det Phi_r)/dq in tangent coordinates (nv), by central differences."""
+    eye = np.eye(robot.nv)
+    return np.array(
+        [
+            robot.singularity_sign(robot.integrate(q, h * e))
+            - robot.singularity_sign(robot.integrate(q, -h * e))
+            for e in eye
+        ]
+    ) / (2 * h)
+
+
+def _guess_path(
+    robot: ParallelRobot, segments: list[list[np.ndarray]], duration: float, step: float
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Configurations on the grid of ``step`` along the segments: times (N,), q (N x nq).
+
+    Each segment is piecewise geodesic through its waypoints, projected onto
+    the closures, and timed by its own minimum-jerk profile (rest to rest),
+    the segments' durations in proportion to their lengths; a singular pose in
+    the middle of a segment is passed at speed.
     """
     lengths = [
-        float(np.linalg.norm(robot.difference(a, b)))
-        for a, b in zip(waypoints[:-1], waypoints[1:], strict=True)
+        [
+            float(np.linalg.norm(robot.difference(a, b)))
+            for a, b in zip(seg[:-1], seg[1:], strict=True)
+        ]
+        for seg in segments
     ]
-    cum = np.concatenate([[0.0], np.cumsum(lengths)])
-    total = cum[-1]
-    times = np.arange(int(round(duration / step)) + 1) * step
-    tau = times / duration
-    arc = total * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
-    qs = []
-    prev = waypoints[0]
-    for s in arc:
-        i = min(int(np.searchsorted(cum, s, side="right")) - 1, len(lengths) - 1)
-        frac = 0.0 if lengths[i] == 0 else (s - cum[i]) / lengths[i]
-        q = robot.integrate(waypoints[i], frac * robot.difference(waypoints[i], waypoints[i + 1]))
-        try:
-            q = robot.project_configuration(q, max_iter=30)
-        except AssemblyError:
-            q = prev
-        qs.append(q)
-        prev = q
+    totals = np.array([sum(ls) for ls in lengths])
+    n_steps = int(round(duration / step))
+    shares = totals / totals.sum() if totals.sum() > 0 else np.full(len(segments), 1.0)
+    shares = shares / shares.sum()
+    bounds = np.concatenate([[0], np.round(np.cumsum(shares) * n_steps).astype(int)])
+    bounds[-1] = n_steps
+    times = np.arange(n_steps + 1) * step
+    qs: list[np.ndarray] = []
+    prev = segments[0][0]
+    for m, seg in enumerate(segments):
+        cum = np.concatenate([[0.0], np.cumsum(lengths[m])])
+        k0, k1 = int(bounds[m]), int(bounds[m + 1])
+        span = max(k1 - k0, 1)
+        for k in range(k0 if m == 0 else k0 + 1, k1 + 1):
+            tau = (k - k0) / span
+            s = cum[-1] * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+            i = min(int(np.searchsorted(cum, s, side="right")) - 1, len(seg) - 2)
+            frac = 0.0 if cum[i + 1] == cum[i] else (s - cum[i]) / (cum[i + 1] - cum[i])
+            q = robot.integrate(seg[i], frac * robot.difference(seg[i], seg[i + 1]))
+            try:
+                q = robot.project_configuration(q, max_iter=30)
+            except AssemblyError:
+                q = prev
+            qs.append(q)
+            prev = q
+    return times, qs
+
+
+def _inverse_dynamics_guess(
+    robot: ParallelRobot, times: np.ndarray, path: list[np.ndarray], n_knots: int
+) -> np.ndarray:
+    """Knot actions (n_knots, nu) [N m or N] of the inverse dynamics along a guess path.
+
+    Velocities and accelerations by differences on the path's grid; actions
+    from [S, J^T] (u, lambda) = rnea(q, v, a) in least squares (bounded where
+    the path crosses the locus, though not exact there, which is why it is only
+    a guess).
+    """
+    step = float(times[1] - times[0])
     v = np.array(
-        [robot.difference(a, b) / step for a, b in zip(qs[:-1], qs[1:], strict=True)]
+        [robot.difference(a, b) / step for a, b in zip(path[:-1], path[1:], strict=True)]
         + [np.zeros(robot.nv)]
     )
     v[0] = 0.0
     a = np.gradient(v, step, axis=0)
-    knot_times = np.linspace(0.0, duration, n_knots)
+    knot_times = np.linspace(0.0, float(times[-1]), n_knots)
     model, data = robot.model, robot.model.createData()
     out = np.zeros((n_knots, robot.nu))
     for m, t in enumerate(knot_times):
         k = int(round(t / step))
-        q = qs[k]
+        q = path[k]
         rhs = pin.rnea(model, data, q, v[k], a[k])
         forces = np.hstack([robot.S, robot.constraint_jacobian(q).T])
         out[m] = np.linalg.lstsq(forces, rhs, rcond=None)[0][: robot.nu]
     return out
+
+
+MODE_MARGIN = 0.05
+"""Depth into a mode that a plan keeps between crossings, as a fraction of |det Phi_r| at
+its ends."""
+
+
+def _mode_terms(
+    robot: ParallelRobot,
+    times: np.ndarray,
+    path: list[np.ndarray],
+    n_cross: int,
+    s0: float,
+    s1: float,
+) -> list[ModeStay]:
+    """One :class:`ModeStay` per stretch between crossings, so the plan crosses exactly N times.
+
+    The crossings are expected where the guess path crosses (else evenly
+    spaced); each stretch keeps its mode from a quarter of the way after one
+    crossing to a quarter of the way before the next, so a crossing can move
+    within its gap but the motion cannot dither on the locus.
+    """
+    duration = float(times[-1])
+    signs = np.array([robot.singularity_sign(q) for q in path])
+    nz = np.flatnonzero(signs != 0.0)
+    expected = [
+        float(times[a] + (times[b] - times[a]) * signs[a] / (signs[a] - signs[b]))
+        for a, b in zip(nz[:-1], nz[1:], strict=True)
+        if np.sign(signs[a]) != np.sign(signs[b])
+    ]
+    if len(expected) != n_cross:
+        expected = [duration * (k + 1) / (n_cross + 1) for k in range(n_cross)]
+    ends = [0.0, *expected, duration]
+    depths = [abs(s) for s in (s0, s1) if s != 0.0]
+    margin = MODE_MARGIN * (min(depths) if depths else 1.0)
+    terms = []
+    for k in range(n_cross + 1):
+        before = ends[k] - ends[k - 1] if k > 0 else np.inf
+        after = ends[k + 2] - ends[k + 1] if k < n_cross else np.inf
+        gap_start = 0.25 * min(ends[k + 1] - ends[k], before) if k > 0 else 0.0
+        gap_stop = 0.25 * min(ends[k + 1] - ends[k], after) if k < n_cross else 0.0
+        terms.append(
+            ModeStay(
+                (-1) ** k,
+                start=ends[k] + gap_start,
+                stop=ends[k + 1] - gap_stop,
+                margin=margin,
+                tol=0.5 * margin,
+            )
+        )
+    return terms
+
+
+def _limit_terms(robot: ParallelRobot, q0: np.ndarray, q1: np.ndarray) -> list[JointRange]:
+    """A :class:`JointRange` for each joint with URDF position limits that start and target
+    respect (a target outside them is the user's choice; the plan is then not held to them)."""
+    terms = []
+    for name, (lo, hi) in robot.position_limits().items():
+        idx = robot.model.joints[robot.model.getJointId(name)].idx_q
+        if lo <= q0[idx] <= hi and lo <= q1[idx] <= hi:
+            terms.append(JointRange(name, lo, hi, tol=0.01 * (hi - lo)))
+    return terms
 
 
 def plan_summary(robot: ParallelRobot, plan: PlanResult, problem: ShootingProblem) -> dict:
@@ -400,11 +584,15 @@ def plan_summary(robot: ParallelRobot, plan: PlanResult, problem: ShootingProble
 
     Keys: ``success``, ``duration`` [s], ``singularity_crossings`` [s],
     ``requested_crossings``, ``max_action`` and ``bound`` [N m or N],
+    ``max_action_by_unit`` ({"N m": ..., "N": ...}, largest |u| over the
+    actuators of each unit), ``actuator_units`` (the unit of each actuator:
+    N m revolute, N prismatic),
     ``goal_residuals`` (scaled: |r| <= 1 meets a term), ``worst_goal_residual``,
     ``end_effector_final_position`` [m], ``end_effector_final_speed`` [m/s],
     ``rollouts``, ``wall_time`` [s], ``message``.
     """
     traj = plan.trajectory
+    units = robot.actuator_units
     residuals = np.asarray(plan.goal_residuals, dtype=float)
     out: dict = {
         "success": bool(plan.success),
@@ -413,7 +601,9 @@ def plan_summary(robot: ParallelRobot, plan: PlanResult, problem: ShootingProble
         "singularity_crossings": [round(float(t), 4) for t in plan.crossings],
         "requested_crossings": problem.options.get("meta", {}).get("requested_crossings"),
         "max_action": float(np.abs(traj.actions).max()),
+        "max_action_by_unit": _by_unit(np.abs(traj.actions).max(axis=0), units),
         "bound": [float(b) for b in problem.bound],
+        "actuator_units": dict(zip(robot.actuated_names, units, strict=True)),
         "goal_residuals": residuals.tolist(),
         "worst_goal_residual": float(np.abs(residuals).max(initial=0.0)),
         "end_effector_final_position": None,
@@ -429,11 +619,23 @@ def plan_summary(robot: ParallelRobot, plan: PlanResult, problem: ShootingProble
     return out
 
 
-def plan_failure(plan: PlanResult, problem: ShootingProblem) -> str | None:
+def _by_unit(peaks: np.ndarray, units: tuple[str, ...]) -> dict[str, float]:
+    """Largest of ``peaks`` (one per actuator) among the actuators of each unit."""
+    return {
+        unit: float(max(p for p, u in zip(peaks, units, strict=True) if u == unit))
+        for unit in dict.fromkeys(units)
+    }
+
+
+def plan_failure(
+    plan: PlanResult, problem: ShootingProblem, units: tuple[str, ...] | None = None
+) -> str | None:
     """Why a plan misses its goal, in one sentence (None when it meets it).
 
-    Names the actuator bound when the actions reach it, the crossings when
-    fewer happened than were asked for, else the worst goal residual.
+    Names the actuator bound when the actions reach it (in ``units``, one per
+    actuator, as :attr:`ParallelRobot.actuator_units`; bare numbers without), the
+    crossings when another number happened than was asked for, else the worst
+    goal residual.
     """
     if plan.success:
         return None
@@ -441,15 +643,22 @@ def plan_failure(plan: PlanResult, problem: ShootingProblem) -> str | None:
     actions = np.abs(plan.trajectory.actions)
     at_bound = bool(np.any(actions.max(axis=0) >= problem.bound * (1 - 1e-3)))
     wanted = problem.options.get("meta", {}).get("requested_crossings")
-    if wanted is not None and len(plan.crossings) < wanted:
+    if wanted is not None and len(plan.crossings) != wanted:
         return (
-            f"no plan found: {len(plan.crossings)} of the {wanted} forward-singularity "
-            f"crossing(s) asked for happened (try a longer --duration or fewer crossings)"
+            f"no plan found: {len(plan.crossings)} forward-singularity crossing(s) happened, "
+            f"{wanted} asked for (try a longer --duration, more --iterations or another "
+            f"--seed)"
         )
     if at_bound:
+        bound = (
+            ", ".join(f"{b:.4g}" for b in problem.bound)
+            if units is None
+            else format_quantity(problem.bound, units)
+        )
         return (
             f"no plan found within the limits: the actions reach the bound "
-            f"({', '.join(f'{b:.4g}' for b in problem.bound)}) and the goal is still missed "
+            f"({bound}) "
+            f"and the goal is still missed "
             f"(worst residual {worst:.3g}, 1 meets it; try a longer --duration)"
         )
     return (

@@ -73,11 +73,11 @@ class TorqueProfile:
         return int(self.values.shape[1])
 
     def __call__(self, t: float) -> np.ndarray:
-        """u(t), linear between knots, held outside [t0, tM] [N m]."""
+        """u(t), linear between knots, held outside [t0, tM] [N m or N]."""
         return self.sample(np.array([t]))[0]
 
     def sample(self, times: np.ndarray) -> np.ndarray:
-        """u at many times (N,) -> (N, nu) [N m]."""
+        """u at many times (N,) -> (N, nu) [N m or N]."""
         times = np.asarray(times, dtype=float)
         return np.column_stack(
             [np.interp(times, self.times, self.values[:, j]) for j in range(self.nu)]
@@ -85,7 +85,7 @@ class TorqueProfile:
 
     @property
     def peak(self) -> float:
-        """max |u| over the profile (reached at a knot) [N m]."""
+        """max |u| over the profile (reached at a knot) [N m or N]."""
         return float(np.abs(self.values).max())
 
 
@@ -100,7 +100,7 @@ class Rollout:
     states:
         States x = (q, v) (N, nx).
     actions:
-        Actuator forces (N, nu) [N m], the profile sampled on the grid.
+        Actuator forces (N, nu) [N m or N], the profile sampled on the grid.
     signs:
         det Phi_r at each state (N,) [m^2 for the five-bar]
         (:meth:`ParallelRobot.singularity_sign`).
@@ -166,7 +166,7 @@ def integrate_with_sensitivities(
         As for :func:`integrate`.
     du_dp:
         Derivative of the grid actions with respect to the parameters
-        (N, nu, P) [N m per unit of parameter], N = duration / dt + 1.
+        (N, nu, P) [N m or N per unit of parameter], N = duration / dt + 1.
 
     Returns
     -------

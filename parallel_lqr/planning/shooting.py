@@ -91,7 +91,7 @@ class PlanResult:
 
     @property
     def peak_action(self) -> float:
-        """max |u| along the reference [N m]."""
+        """max |u| along the reference [N m or N]."""
         return float(np.abs(self.trajectory.actions).max())
 
 
@@ -132,10 +132,10 @@ def plan_shooting(
         Number M of torque knots, uniformly spaced over [0, tf]; the spacing
         must be a multiple of ``dt`` and of ``search_dt``.
     bound:
-        Actuator bound |u| <= bound [N m], a number or one per actuator;
+        Actuator bound |u| <= bound [N m or N], a number or one per actuator;
         default the URDF effort limits of the actuated joints.
     initial:
-        Initial knot values (M, nu) [N m]; default zeros.  Clipped to the bound.
+        Initial knot values (M, nu) [N m or N]; default zeros.  Clipped to the bound.
     fixed_knots:
         Indices of knots kept at their initial values (e.g. ``(0,)`` with the
         holding action, for a start in equilibrium).
@@ -383,9 +383,9 @@ class ShootingProblem:
     n_knots:
         Number of torque knots.
     bound:
-        Actuator bound [N m] (one per actuator).
+        Actuator bound [N m or N] (one per actuator).
     initial:
-        Initial knot values (n_knots, nu) [N m].
+        Initial knot values (n_knots, nu) [N m or N].
     options:
         Further keyword arguments of :func:`plan_shooting` (seed, steps, ...).
     description:

@@ -26,5 +26,10 @@ poses:
   # elbow on the counter-clockwise side of its leg.
   home: {leg1_base: 2.498092, leg1_elbow: -1.854590, leg1_platform: -0.643501,
          leg2_base: -1.690699, leg2_elbow: -1.854590, leg3_base: 0.403696, leg3_elbow: -1.854590}
+  # Platform centre at (0, 0) m, turned by -1.3 rad, elbows on the same side as in home: in
+  # the other assembly mode. Turning from home to here crosses the forward-singularity locus
+  # at about -0.665 rad, where the three distal links point at the platform centre.
+  twisted: {leg1_base: 2.513862, leg1_elbow: -1.380856, leg1_platform: -2.433006,
+            leg2_base: -1.674928, leg2_elbow: -1.380856, leg3_base: 0.419467, leg3_elbow: -1.380856}
 # The paper's weights, with which this robot was tested (not the scale-aware defaults)
 weights: {k_q: 300.0, k_v: 10.0, k_u: 2.0}

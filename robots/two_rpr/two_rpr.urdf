@@ -5,7 +5,9 @@
      coordinate is the leg length [m], pushing a 0.3 kg rod whose tip (the rod frame's origin) is
      the leg's end. The two tips meet at the end effector P (a point closure, see two_rpr.yaml),
      where a 1 kg load sits on leg 1's rod. Actuator forces [N] along the legs; limits 100 N,
-     leg lengths 0.3 to 1.5 m. The passive revolutes have effort="0" (they carry no actuator). -->
+     leg lengths 0.3 to 1.5 m. The passive revolutes have effort="0" (they carry no actuator) and
+     turn a full turn either way, so P can pass between the pivots, through the line A1 A2, where
+     r2 goes through pi. -->
 <robot name="two_rpr">
   <link name="base_link">
     <visual>
@@ -44,7 +46,7 @@
     <child link="cylinder1"/>
     <origin xyz="-0.5 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.1416" upper="3.1416" effort="0" velocity="10"/>
+    <limit lower="-6.2832" upper="6.2832" effort="0" velocity="10"/>
   </joint>
   <joint name="p1" type="prismatic">
     <parent link="cylinder1"/>
@@ -83,7 +85,7 @@
     <child link="cylinder2"/>
     <origin xyz="0.5 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.1416" upper="3.1416" effort="0" velocity="10"/>
+    <limit lower="-6.2832" upper="6.2832" effort="0" velocity="10"/>
   </joint>
   <joint name="p2" type="prismatic">
     <parent link="cylinder2"/>

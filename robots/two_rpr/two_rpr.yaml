@@ -31,6 +31,9 @@ poses:
   reach: {r1: 0.9420000403794637, p1: 1.3601470508735445, r2: 1.750649826587375, p2: 1.118033988749895}
   # P at (0, 0.25) m, near the singular line: the leg forces grow as 1 / sin(angle).
   low: {r1: 0.4636476090008061, p1: 0.5590169943749475, r2: 2.677945044588987, p2: 0.5590169943749475}
+  # P at (0, -0.8) m: home mirrored below the line A1 A2, in the other assembly mode (det Phi_r
+  # changes sign on the line). The legs pull it up, in tension.
+  below: {r1: -1.0121970114513341, p1: 0.9433981132056605, r2: 4.153789665041128, p2: 0.9433981132056605}
   # P at (0.1, 0) m on the line A1 A2: a forward singularity with gravity across the legs.
   # No action holds it; 'check' says so and 'stabilize' refuses it.
   collinear: {r1: 0.0, p1: 0.6, r2: 3.141592653589793, p2: 0.4}
