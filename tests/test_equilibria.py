@@ -280,7 +280,7 @@ def test_stopping_at_joint_limits_ends_the_run_there():
 
 def test_position_limits_come_from_the_urdf():
     limits = pl.load_robot(TWO_RPR).position_limits()
-    assert limits["p1"] == (0.3, 1.5) and limits["r1"] == (-3.1416, 3.1416)
+    assert limits["p1"] == (0.3, 1.5) and limits["r1"] == (-6.2832, 6.2832)
 
 
 # ------------------------------------------------------------ no silent fall

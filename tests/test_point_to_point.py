@@ -367,3 +367,30 @@ def _locked_motor_assembly(robot, q, motors):
         )[0]
         q = robot.integrate(q, step)
     return q
+
+
+@pytest.mark.slow
+def test_two_crossings_from_home_back_to_home_are_planned_in_two_swings_on_the_two_rpr():
+    robot = load_robot("two_rpr")
+    home = robot.pose("home")
+    problem = planning.point_to_point_task(
+        robot, home, home, duration=1.5, crossings=2, max_iterations=30
+    )
+    assert len(problem.stages) == 2
+    assert sum(stage.n_knots - 1 for stage in problem.stages) + 1 == problem.n_knots
+    plan = problem.solve(robot)
+    assert plan.success
+    assert len(plan.crossings) == 2
+    assert plan.peak_action <= problem.bound.max()
+    assert plan.trajectory.meta["stages"] == 2
+
+
+def test_stages_whose_knots_do_not_add_up_are_refused():
+    from dataclasses import replace
+
+    robot = load_robot("two_rpr")
+    home = robot.pose("home")
+    problem = planning.point_to_point_task(robot, home, home, duration=1.5, crossings=2)
+    broken = replace(problem, stages=problem.stages[:1])
+    with pytest.raises(TrajectoryError, match="do not add up"):
+        broken.solve(robot)

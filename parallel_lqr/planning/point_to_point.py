@@ -279,19 +279,68 @@ def point_to_point_task(
         )
     n_knots, search_dt = knot_grid(duration)
     segments = _guess_segments(robot, q0, q1, n_cross, singular, seed)
-    times, path = _guess_path(robot, segments, duration, search_dt)
+    edges = _segment_knots(robot, segments, n_knots)
+    per_knot = int(round(duration / (n_knots - 1) / search_dt))
+    times, path = _guess_path(robot, segments, duration, search_dt, [e * per_knot for e in edges])
     initial = _inverse_dynamics_guess(robot, times, path, n_knots)
     initial[0], initial[-1] = holds
     initial = np.clip(initial, -limit, limit)
-    goal: list = _mode_terms(robot, times, path, n_cross, s0, s1)
-    goal += _limit_terms(robot, q0, q1)
+    limits = _limit_terms(robot, q0, q1)
     if end_effector is not None:
         frame = robot.model.frames[robot.end_effector].name
-        goal += [FrameGoal(frame, position=tuple(map(float, end_effector))), RestGoal()]
+        final: list = [FrameGoal(frame, position=tuple(map(float, end_effector))), RestGoal()]
         what = f"the end effector at ({', '.join(f'{c:.4g}' for c in end_effector)}) m"
     else:
-        goal.append(ConfigurationGoal(tuple(map(float, q1))))
+        final = [ConfigurationGoal(tuple(map(float, q1)))]
         what = "the target configuration"
+    options = {
+        "seed": seed,
+        "fixed_knots": (0, n_knots - 1),
+        "perturbation": 1e-3,
+        "dt": 1e-3,
+        "search_dt": search_dt,
+        "effort_weight": 1e-4,
+        "max_iterations": max_iterations,
+        "meta": {"requested_crossings": n_cross},
+    }
+    stages = []
+    spacing = duration / (n_knots - 1)
+    for m, seg in enumerate(segments if len(segments) > 1 else []):
+        k0, k1 = edges[m], edges[m + 1]
+        eq = dyn.equilibrium(seg[-1], check=False)
+        if m < len(segments) - 1 and (not eq.holds or np.any(np.abs(eq.u) > limit)):
+            stages = []  # a turning point that cannot be held at rest: plan in one piece
+            break
+        knots = initial[k0 : k1 + 1].copy()
+        knots[-1] = np.clip(eq.u, -limit, limit) if m < len(segments) - 1 else initial[-1]
+        window = slice(k0 * per_knot, k1 * per_knot + 1)
+        stage_goal = _mode_terms(
+            robot,
+            times[window] - times[window][0],
+            path[window],
+            1,
+            robot.singularity_sign(seg[0]),
+            robot.singularity_sign(seg[-1]),
+        )
+        last = m == len(segments) - 1
+        stage_goal += limits + (final if last else [ConfigurationGoal(tuple(map(float, seg[-1])))])
+        stages.append(
+            ShootingProblem(
+                name=f"point_to_point_stage_{m + 1}",
+                x_start=robot.state(seg[0]),
+                goal=tuple(stage_goal),
+                duration=(k1 - k0) * spacing,
+                n_knots=k1 - k0 + 1,
+                bound=limit,
+                initial=knots,
+                options={
+                    **options,
+                    "fixed_knots": (0, k1 - k0),
+                    "meta": {"requested_crossings": 1, "stage": m + 1},
+                },
+            )
+        )
+    goal: list = _mode_terms(robot, times, path, n_cross, s0, s1) + limits + final
     return ShootingProblem(
         name="point_to_point",
         x_start=robot.state(q0),
@@ -300,21 +349,38 @@ def point_to_point_task(
         n_knots=n_knots,
         bound=limit,
         initial=initial,
-        options={
-            "seed": seed,
-            "fixed_knots": (0, n_knots - 1),
-            "perturbation": 1e-3,
-            "dt": 1e-3,
-            "search_dt": search_dt,
-            "effort_weight": 1e-4,
-            "max_iterations": max_iterations,
-            "meta": {"requested_crossings": n_cross},
-        },
+        options=options,
         description=(
             f"{robot.name}: from rest to rest at {what} in {duration:g} s, "
             f"{n_cross} forward-singularity crossing(s)"
+            + (f", planned in {len(stages)} swings, then as a whole" if stages else "")
         ),
+        stages=tuple(stages),
     )
+
+
+def _segment_knots(robot: ParallelRobot, segments: list[list[np.ndarray]], n_knots: int):
+    """Knot index where each segment starts, and the last knot: segment lengths in
+    proportion to their lengths, at least two knot intervals each (when there is room)."""
+    lengths = np.array(
+        [
+            sum(
+                float(np.linalg.norm(robot.difference(a, b)))
+                for a, b in zip(seg[:-1], seg[1:], strict=True)
+            )
+            for seg in segments
+        ]
+    )
+    intervals = n_knots - 1
+    shares = lengths / lengths.sum() if lengths.sum() > 0 else np.full(len(segments), 1.0)
+    shares = shares / shares.sum()
+    edges = [0]
+    for m in range(1, len(segments)):
+        low = edges[-1] + min(2, max(1, intervals // len(segments)))
+        high = intervals - 2 * (len(segments) - m)
+        edges.append(int(np.clip(round(float(np.cumsum(shares)[m - 1]) * intervals), low, high)))
+    edges.append(intervals)
+    return edges
 
 
 CROSSING_STEP = 0.5
@@ -444,14 +510,18 @@ def _sign_gradient(robot: ParallelRobot, q: np.ndarray, h: float = 1e-6) -> np.n
 
 
 def _guess_path(
-    robot: ParallelRobot, segments: list[list[np.ndarray]], duration: float, step: float
+    robot: ParallelRobot,
+    segments: list[list[np.ndarray]],
+    duration: float,
+    step: float,
+    bounds: list[int],
 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """Configurations on the grid of ``step`` along the segments: times (N,), q (N x nq).
 
     Each segment is piecewise geodesic through its waypoints, projected onto
     the closures, and timed by its own minimum-jerk profile (rest to rest),
-    the segments' durations in proportion to their lengths; a singular pose in
-    the middle of a segment is passed at speed.
+    from grid step ``bounds[m]`` to ``bounds[m + 1]``; a singular pose in the
+    middle of a segment is passed at speed.
     """
     lengths = [
         [
@@ -460,12 +530,7 @@ def _guess_path(
         ]
         for seg in segments
     ]
-    totals = np.array([sum(ls) for ls in lengths])
     n_steps = int(round(duration / step))
-    shares = totals / totals.sum() if totals.sum() > 0 else np.full(len(segments), 1.0)
-    shares = shares / shares.sum()
-    bounds = np.concatenate([[0], np.round(np.cumsum(shares) * n_steps).astype(int)])
-    bounds[-1] = n_steps
     times = np.arange(n_steps + 1) * step
     qs: list[np.ndarray] = []
     prev = segments[0][0]

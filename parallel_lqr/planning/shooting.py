@@ -152,7 +152,8 @@ def plan_shooting(
         Weight of the penalty on the knots (scaled by the bound), which picks
         a low-effort profile among those meeting the goal.
     max_iterations:
-        Cap on the optimiser's iterations (scipy's ``max_nfev``) per stage.
+        Cap on the optimiser's iterations (scipy's ``max_nfev``) per stage; 0
+        integrates the initial knots as they are.
     progress:
         Show a tqdm progress bar of the rollouts.
     meta:
@@ -307,10 +308,14 @@ def plan_shooting(
         return float(np.abs(goal_residuals(rollout)).max(initial=0.0))
 
     try:
-        sol = solve(z0, search_dt)
-        z, message = np.clip(sol.x, -1.0, 1.0), str(sol.message)
-        final = integrate(robot, x_start, profile_of(z), duration, dt)
-        if search_dt != dt and worst(final) > 1.0:
+        if max_iterations == 0:  # only integrate the initial knots and score them
+            z, message = z0, "no iterations asked for: the initial knots, integrated"
+            final = integrate(robot, x_start, profile_of(z), duration, dt)
+        else:
+            sol = solve(z0, search_dt)
+            z, message = np.clip(sol.x, -1.0, 1.0), str(sol.message)
+            final = integrate(robot, x_start, profile_of(z), duration, dt)
+        if max_iterations and search_dt != dt and worst(final) > 1.0:
             # the fine rollout misses the goal the coarse one met: continue at dt
             sol = solve(z, dt)
             z, message = np.clip(sol.x, -1.0, 1.0), f"{message}; refined at dt: {sol.message}"
@@ -390,6 +395,14 @@ class ShootingProblem:
         Further keyword arguments of :func:`plan_shooting` (seed, steps, ...).
     description:
         One paragraph on the task, for the metadata.
+    stages:
+        Consecutive sub-problems that split the motion (e.g. one swing through
+        the singular locus each, rest to rest).  When given, :meth:`solve`
+        plans them one after the other, each from the state where the last
+        one ended, chains their knots (a junction knot is shared) into the
+        initial knots of the whole motion, and then runs :func:`plan_shooting`
+        once over the whole motion from there with this problem's goal.  Their
+        knot counts must add up: sum(n_knots - 1) + 1 = ``n_knots``.
     """
 
     name: str
@@ -401,23 +414,63 @@ class ShootingProblem:
     initial: np.ndarray
     options: dict = field(default_factory=dict)
     description: str = ""
+    stages: tuple[ShootingProblem, ...] = ()
 
     def solve(self, robot: ParallelRobot, *, progress: bool = False, **overrides) -> PlanResult:
-        """Run :func:`plan_shooting` on this problem; ``overrides`` replace options."""
+        """Run :func:`plan_shooting` on this problem; ``overrides`` replace options.
+
+        With :attr:`stages`, the stages first (see there); the result counts
+        the rollouts and the time of all of them.
+        """
         options = {**self.options, **overrides}
         meta = {"task": self.name, "description": self.description, **options.pop("meta", {})}
-        return plan_shooting(
-            robot,
-            self.x_start,
-            self.goal,
-            self.duration,
-            self.n_knots,
-            bound=self.bound,
-            initial=self.initial,
-            progress=progress,
-            meta=meta,
-            **options,
-        )
+        if not self.stages:
+            return plan_shooting(
+                robot,
+                self.x_start,
+                self.goal,
+                self.duration,
+                self.n_knots,
+                bound=self.bound,
+                initial=self.initial,
+                progress=progress,
+                meta=meta,
+                **options,
+            )
+        started = time.perf_counter()
+        if sum(stage.n_knots - 1 for stage in self.stages) + 1 != self.n_knots:
+            raise TrajectoryError(
+                f"the stages' knots ({', '.join(str(st.n_knots) for st in self.stages)}) do "
+                f"not add up to the {self.n_knots} knots of the whole motion"
+            )
+        stage_overrides = {k: v for k, v in overrides.items() if k != "seed"}
+        x, knots, evaluations = self.x_start, [], 0
+        for k, stage in enumerate(self.stages):
+            part = replace(stage, x_start=x).solve(robot, progress=progress, **stage_overrides)
+            evaluations += part.evaluations
+            knots.append(part.profile.values if k == 0 else part.profile.values[1:])
+            x = part.trajectory.states[-1]
+        options["perturbation"] = 0.0  # the chained knots are the start, not a guess to shake
+        whole = None
+        for iterations in (0, options.pop("max_iterations", 50)):
+            # the chained motion as it is; polished over the whole motion if it misses
+            whole = plan_shooting(
+                robot,
+                self.x_start,
+                self.goal,
+                self.duration,
+                self.n_knots,
+                bound=self.bound,
+                initial=np.vstack(knots) if whole is None else whole.profile.values,
+                progress=progress,
+                meta={**meta, "stages": len(self.stages)},
+                max_iterations=iterations,
+                **options,
+            )
+            evaluations += whole.evaluations
+            if whole.success:
+                break
+        return replace(whole, evaluations=evaluations, wall_time=time.perf_counter() - started)
 
     def with_options(self, **options) -> ShootingProblem:
         """A copy with some options replaced."""
