@@ -409,7 +409,8 @@ def hold_run(
         saturated=score["saturated"],
         max_residual=score["max_residual"],
         offset=float(joint_errors(robot, rest[None, :], eq.x).max()),
-        **_by_unit_fields(robot, res, rest),
+        # the same joints as max_error / final_error: those of no idle motion
+        **_by_unit_fields(robot, res, rest, ~idle_joint_mask(robot)),
         estimation=estimation_summary(robot, res, estimator),
     )
     files: list[Path] = []
@@ -550,9 +551,13 @@ def by_unit(values: np.ndarray, units: Sequence[str]) -> dict[str, float]:
 
 
 def _by_unit_fields(
-    robot: ParallelRobot, res: SimulationResult, refs: np.ndarray
+    robot: ParallelRobot, res: SimulationResult, refs: np.ndarray, keep: np.ndarray | None = None
 ) -> dict[str, Any]:
-    """Errors (in the velocity coordinates: q (-) q_ref) and actions by unit, and the units."""
+    """Errors (in the velocity coordinates: q (-) q_ref) and actions by unit, and the units.
+
+    ``keep`` (a mask over the nv coordinates) restricts the errors to the joints
+    a score counts (:func:`score_hold` leaves out the joints of idle motions).
+    """
     nq = robot.nq
     refs = np.broadcast_to(refs, res.states.shape)
     if nq == robot.nv:
@@ -562,6 +567,9 @@ def _by_unit_fields(
             [robot.difference(r[:nq], x[:nq]) for x, r in zip(res.states, refs, strict=True)]
         )
     q_units = robot.velocity_units("position")
+    if keep is not None and not keep.all():
+        err = err[:, keep]
+        q_units = tuple(u for u, k in zip(q_units, keep, strict=True) if k)
     return {
         "max_error_by_unit": by_unit(err, q_units),
         "final_error_by_unit": by_unit(err[-1:], q_units),

@@ -683,6 +683,7 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from parallel_lqr.cases import HoldOptions, hold_run
+    from parallel_lqr.idle import find_idle_motions
     from parallel_lqr.robot import load_robot
 
     robot = load_robot(args.robot)
@@ -751,6 +752,9 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
             )
             _limit_lines(name, rep["joint_limits"], rep["units"])
             _print_estimation(rep)
+        idle = find_idle_motions(robot).dim
+        if idle:
+            print(f"errors over the joints that take no part in the {idle} idle motion(s)")
         print(f"wrote {out}/")
     return 0
 

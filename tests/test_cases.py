@@ -74,3 +74,11 @@ def test_an_unknown_controller_is_refused_with_the_choices(five_bar, short_throw
         hold_run(five_bar, HoldOptions(controller="pid"))
     with pytest.raises(ControllerError, match="got 'pid'"):
         track_run(five_bar, short_throw, TrackOptions(controller="pid"))
+
+
+def test_errors_by_unit_cover_the_joints_the_recovery_counts(rssr_skew):
+    # with idle motions, max_error and final_error leave their joints out (the rod
+    # swings on as a hanging pendulum); the per-unit figures the command prints must too
+    report = hold_run(rssr_skew, HoldOptions(duration=3.0, effort_limit=False)).to_dict()
+    assert report["max_error_by_unit"] == {"rad": pytest.approx(report["max_error"])}
+    assert report["final_error_by_unit"] == {"rad": pytest.approx(report["final_error"])}

@@ -94,6 +94,15 @@ def test_stabilize_short_run_writes_plot_record_and_json(capsys, tmp_path):
         assert (tmp_path / name).stat().st_size > 0
 
 
+def test_stabilize_text_says_the_errors_leave_the_idle_joints_out(capsys, tmp_path):
+    robot = ROOT / "tests" / "data" / "rssr_skew.yaml"
+    args = ["stabilize", str(robot), "--no-effort-limit", "--duration", "2", "--out", str(tmp_path)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "lqr: recovered=True" in out
+    assert "errors over the joints that take no part in the 1 idle motion(s)" in out
+
+
 def test_track_json_lqr_tracks_ct_is_lost_at_the_first_crossing(capsys, tmp_path):
     out = run_json(capsys, "track", str(FIVE_BAR), "--out", str(tmp_path), "--json")
     lqr, ct = out["lqr"], out["ct"]
