@@ -295,6 +295,7 @@ def hold_run(
     stem: str | None = None,
     html: str | Path | None = None,
     progress: bool = False,
+    estimator: Any = None,
 ) -> HoldReport:
     """Run test case A: hold the pose with the chosen controller under the pushes.
 
@@ -312,6 +313,10 @@ def hold_run(
         Also write a standalone HTML animation of the run to this file.
     progress:
         Show a progress bar.
+    estimator:
+        An estimator (:class:`~parallel_lqr.simulation.Estimator`) to run instead of
+        the one ``options.sensors`` and ``options.estimator`` name, e.g. an exported
+        filter compiled back (:func:`parallel_lqr.export.load_compiled_estimator`).
     """
     _check_controller(options.controller)
     pose = options.pose or (
@@ -372,8 +377,7 @@ def hold_run(
         raise_on_divergence=False,
         joint_limits=options.joint_limits,
     )
-    estimator = None
-    if options.sensors is not None:
+    if estimator is None and options.sensors is not None:
         estimator = make_estimator(robot, options.estimator, options.sensors, equilibrium=eq)
     try:
         res = simulate(robot, ctrl, eq.x, options.duration, sim, plant=plant, estimator=estimator)
@@ -804,6 +808,7 @@ def track_run(
     html: str | Path | None = None,
     lqr: TrajectoryLQR | None = None,
     progress: bool = False,
+    estimator: Any = None,
 ) -> TrackReport:
     """Run test case B: track ``reference`` with the trajectory LQR or computed torque.
 
@@ -825,6 +830,9 @@ def track_run(
         A trajectory LQR already built for ``reference`` (campaigns reuse one).
     progress:
         Show a progress bar.
+    estimator:
+        An estimator to run instead of the one the options name, as for
+        :func:`hold_run`.
     """
     from parallel_lqr.planning import singularity_crossings
 
@@ -853,8 +861,7 @@ def track_run(
     plant = make_plant(
         robot, options.plant, options.mujoco, rate=options.rate, limited=options.effort_limit
     )
-    estimator = None
-    if options.sensors is not None:
+    if estimator is None and options.sensors is not None:
         estimator = make_estimator(
             robot,
             options.estimator,

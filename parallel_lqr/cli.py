@@ -367,7 +367,8 @@ def _parser() -> argparse.ArgumentParser:
         help="export a control law to dependency-free C99 (--c DIR), the robot to MuJoCo "
         "(--mjcf FILE)",
         description="Write the fixed-point law at a pose (--pose) or the trajectory law along "
-        "a reference (--trajectory) as a C99 header and source needing only <math.h>; and/or "
+        "a reference (--trajectory) as a C99 header and source needing only <math.h>, with "
+        "--sensors also the linear Kalman filter of the LQG loop (plqr_estimator.h/.c); and/or "
         "the robot as an MJCF file that MuJoCo loads and simulates, at full precision, with "
         "the shapes and meshes the viewer draws, the closures as equality constraints and "
         "motors on the actuated joints.",
@@ -383,6 +384,7 @@ def _parser() -> argparse.ArgumentParser:
         "--rate", type=types.rate, help="discrete-time design at this rate [Hz] (--pose)"
     )
     _weight_options(p)
+    _sensor_arguments(p)  # with --c: also the estimator, plqr_estimator.h and .c
     p.add_argument("--prefix", default="plqr", help="prefix of the C names and files (plqr)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_export)
@@ -1057,6 +1059,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
         raise ExportError(
             "export: nothing to write; give --c DIR for the C law or --mjcf FILE for MuJoCo"
         )
+    if args.sensors is not None and not args.c:
+        raise ExportError("export: --sensors exports the estimator beside the C law; give --c DIR")
     robot = load_robot(args.robot)
     if args.mjcf:
         check_output(args.mjcf, "MJCF file")  # never over an input of this command
@@ -1080,6 +1084,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
         k_u=args.k_u,
         prefix=args.prefix,
         reference_name=args.trajectory,
+        sensors=args.sensors,
+        estimator=args.estimator,
     )
     if args.mjcf:
         summary["mjcf"] = _export_mjcf(robot, args)
@@ -1089,6 +1095,12 @@ def _cmd_export(args: argparse.Namespace) -> int:
         print(
             f"{summary['law']} law of {robot.name}: wrote {summary['header']}, {summary['source']}"
         )
+        if "estimator" in summary:
+            est = summary["estimator"]
+            print(
+                f"linear Kalman filter on {', '.join(est['sensors'])} at {est['rate']:g} Hz: "
+                f"wrote {est['header']}, {est['source']}"
+            )
         if args.mjcf:
             print(f"wrote {summary['mjcf']['file']}")
     return 0

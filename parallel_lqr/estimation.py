@@ -527,6 +527,13 @@ class KalmanResult:
         Sensor period [s].
     observability:
         The dual PBH report.
+    A:
+        The continuous-time error dynamics the filter was designed on: A~, with the
+        force's random walk appended ([[A~, U^T G_f F], [0, 0]], d_X + r square).
+    directions:
+        World directions F (3 x r) of the estimated end-effector force (r = 0: none).
+    x0, u0:
+        The fixed point (nx) and its action (nu).
     """
 
     L: np.ndarray
@@ -539,6 +546,10 @@ class KalmanResult:
     poles: np.ndarray
     dt: float
     observability: Observability
+    A: np.ndarray | None = None
+    directions: np.ndarray | None = None
+    x0: np.ndarray | None = None
+    u0: np.ndarray | None = None
 
 
 # ------------------------------------------------------------------ filters
@@ -759,7 +770,9 @@ class SteadyStateKalman(_ManifoldFilter):
             ) from None
         gain = kalman_gain(p, c, r)
         poles = np.linalg.eigvals((np.eye(a.shape[0]) - gain @ c) @ phi)
-        self.result = KalmanResult(gain, p, phi, c, qd, r, basis, poles, dt, report)
+        self.result = KalmanResult(
+            gain, p, phi, c, qd, r, basis, poles, dt, report, a, self._directions, x0, u0
+        )
         self._correction = basis @ gain[:d]  # 2 nv x m
         self._force_gain = gain[d:]
         self.reset(x0)
@@ -798,6 +811,13 @@ class TrajectoryKalmanResult:
     timings:
         Wall time [s] of the synthesis: ``linearisation`` (skipped when an LQR's is
         reused), ``riccati`` and ``total``.
+    A:
+        The continuous-time error dynamics at the knots (N, d_X + r, d_X + r), the
+        force's random walk appended as in :class:`KalmanResult`.
+    C:
+        Measurement matrices [H(x_ref) U, 0] at the knots (N, m, d_X + r).
+    directions:
+        World directions F (3 x r) of the estimated end-effector force.
     """
 
     times: np.ndarray
@@ -806,6 +826,9 @@ class TrajectoryKalmanResult:
     U: np.ndarray
     observability: Observability
     timings: dict[str, float] = field(default_factory=dict)
+    A: np.ndarray | None = None
+    C: np.ndarray | None = None
+    directions: np.ndarray | None = None
 
 
 class TrajectoryKalman(_ManifoldFilter):
@@ -904,7 +927,10 @@ class TrajectoryKalman(_ManifoldFilter):
             raise ControllerError("the filter's Riccati recursion is not finite")
         end = time.perf_counter()
         timings = {"linearisation": t_lin - start, "riccati": end - t_riccati, "total": end - start}
-        self.result = TrajectoryKalmanResult(times, l_all, p_all, u_all, report, timings)
+        self.result = TrajectoryKalmanResult(
+            times, l_all, p_all, u_all, report, timings, a_all, c_all, self._directions
+        )
+        self.reference = reference
         self._corrections = u_all @ l_all[:, :d]  # (N, 2 nv, m)
         self._force_gains = l_all[:, d:]
         self._t0, self._n = float(times[0]), n

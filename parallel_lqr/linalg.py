@@ -95,13 +95,13 @@ def index_order(a: np.ndarray) -> np.ndarray:
     -------
     A strided view of shape (max(2, rows), cols), every other column of a zeroed
     buffer; its first ``rows`` rows are ``a``, so take the first ``rows`` entries of
-    a product.
+    a product.  A stack (..., rows, cols) gives a stack of such views.
     """
     a = np.asarray(a, dtype=float)
-    if a.ndim != 2:
+    if a.ndim < 2:
         raise ValueError(f"index_order expects a matrix, got shape {a.shape}")
-    rows, cols = a.shape
-    buffer = np.zeros((max(2, rows), 2 * cols))
-    view = buffer[:, ::2]
-    view[:rows] = a
+    *lead, rows, cols = a.shape
+    buffer = np.zeros((*lead, max(2, rows), 2 * cols))
+    view = buffer[..., ::2]
+    view[..., :rows, :] = a
     return view

@@ -80,3 +80,16 @@ def test_index_order_products_sum_in_index_order_bit_for_bit():
 def test_index_order_refuses_a_vector():
     with pytest.raises(ValueError, match=r"expects a matrix, got shape \(3,\)"):
         index_order(np.zeros(3))
+
+
+def test_index_order_on_a_stack_gives_index_order_matrices():
+    rng = np.random.default_rng(1)
+    stack = rng.standard_normal((4, 1, 9)) * 10.0 ** rng.uniform(-3, 3, (4, 1, 9))
+    x = rng.standard_normal(9)
+    views = index_order(stack)
+    assert views.shape == (4, 2, 9)
+    for k in range(4):
+        acc = 0.0
+        for j in range(9):
+            acc += float(stack[k, 0, j]) * float(x[j])
+        assert (views[k] @ x)[0] == acc

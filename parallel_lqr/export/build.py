@@ -1,5 +1,7 @@
 """Writing an export to a folder, compiling it with the system C compiler, calling it from Python.
 
+The law and the estimator (:class:`CompiledLaw`, :class:`CompiledEstimator`) alike.
+
 :func:`load_compiled` builds the exported law as a shared library with
 ``cc -std=c99 -O2 -Wall -Werror`` (the compiler from ``$CC`` if set) and loads it
 through cffi (ABI mode, no second compilation), so tests and the simulator can run
@@ -17,11 +19,14 @@ import subprocess
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from parallel_lqr.errors import ExportError
 from parallel_lqr.export.codegen import NOT_FINITE, generate_c
+from parallel_lqr.export.estimator import ExportedEstimator
+from parallel_lqr.export.estimator_codegen import generate_estimator_c
 from parallel_lqr.export.law import ExportedLaw
 from parallel_lqr.files import write_file
 
@@ -213,14 +218,218 @@ def load_compiled(folder: str | Path, *, prefix: str = "plqr") -> CompiledLaw:
         return CompiledLaw(folder, lib_path, prefix, constants)
 
 
+# ------------------------------------------------------------------ estimator
+@dataclass(frozen=True)
+class CEstimatorExport:
+    """The files of one estimator export (``<prefix>_estimator.h`` and ``.c``)."""
+
+    header: Path
+    source: Path
+    prefix: str
+    estimator: ExportedEstimator
+
+
+def write_estimator_c(
+    estimator: ExportedEstimator, folder: str | Path, *, prefix: str = "plqr"
+) -> CEstimatorExport:
+    """Write the header and source of the linear filter into ``folder`` (created if needed).
+
+    Raises
+    ------
+    ExportError
+        When ``folder`` is a file or a file there cannot be written.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ExportError(f"{folder}: exists and is not a directory")
+    files = generate_estimator_c(estimator, prefix)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        paths = {name: write_file(folder / name, text, "C export") for name, text in files.items()}
+    except OSError as exc:
+        raise ExportError(f"{folder}: cannot write the C export ({exc})") from None
+    return CEstimatorExport(
+        paths[f"{prefix}_estimator.h"], paths[f"{prefix}_estimator.c"], prefix, estimator
+    )
+
+
+def read_estimator_header(folder: str | Path, prefix: str = "plqr") -> dict[str, str]:
+    """The ``#define`` constants of an estimator export, without ``<PREFIX>_EST_``.
+
+    Raises
+    ------
+    ExportError
+        When ``folder`` holds no ``<prefix>_estimator.h`` and ``.c``.
+    """
+    folder = Path(folder)
+    header, source = folder / f"{prefix}_estimator.h", folder / f"{prefix}_estimator.c"
+    for path in (header, source):
+        if not path.is_file():
+            raise ExportError(
+                f"{folder}: no {path.name} here; write one with 'parallel-lqr export ROBOT --c "
+                f"{folder} --sensors actuated'"
+            )
+    tag = prefix.upper() + "_EST_"
+    return {
+        k[len(tag) :]: v.strip('"')
+        for k, v in _DEFINE.findall(header.read_text(encoding="utf-8"))
+        if k.startswith(tag)
+    }
+
+
+class CompiledEstimator:
+    """An exported C filter, compiled and loaded, behind the simulator's
+    :class:`~parallel_lqr.simulation.Estimator` protocol.
+
+    The filter's state is one numpy buffer of ``NSTATE`` doubles (the estimate, then
+    z = [e; f]) handed to C at each call, as a hardware loop keeps it.
+
+    Attributes
+    ----------
+    nx, nu, ny, nz:
+        Sizes of x, u, y and of the filter's own state.
+    rate:
+        Sensor rate [Hz]: one call per sample.
+    sensors:
+        The sensors used to simulate readings (:meth:`measure`), if given.
+    """
+
+    name = "linear-kalman-c"
+
+    def __init__(
+        self, library_path: Path, prefix: str, constants: dict, sensors: Any = None
+    ) -> None:
+        try:
+            import cffi
+        except ImportError:  # pragma: no cover - cffi is in the [export] extra
+            raise ExportError(
+                "loading a compiled estimator needs cffi: pip install 'parallel-lqr[export]'"
+            ) from None
+        self.nx, self.nu = int(constants["NX"]), int(constants["NU"])
+        self.ny, self.nz = int(constants["NY"]), int(constants["NZ"])
+        self.n_state = int(constants["NSTATE"])
+        self.rate = float(constants["RATE_HZ"])
+        self.kind, self.robot_name = constants["KIND"], constants["ROBOT_NAME"]
+        self.sensors = sensors
+        ffi = cffi.FFI()
+        ffi.cdef(
+            f"int {prefix}_estimator_reset(double t, const double *x0, double *x_hat);\n"
+            f"int {prefix}_estimator_update(double t, const double *y, const double *u_applied, "
+            "double *x_hat);"
+        )
+        try:
+            self._lib = ffi.dlopen(str(library_path))
+        except OSError as exc:
+            raise ExportError(
+                f"{library_path}: cannot load the compiled estimator ({exc})"
+            ) from None
+        self._ffi = ffi
+        self._reset = getattr(self._lib, f"{prefix}_estimator_reset")
+        self._update = getattr(self._lib, f"{prefix}_estimator_update")
+        self.state = np.zeros(self.n_state)
+        self._state_ptr = ffi.from_buffer("double[]", self.state)
+        self._started = False
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """The current estimate x^ (a copy)."""
+        return self.state[: self.nx].copy()
+
+    def _vector(self, values: Any, size: int, what: str) -> np.ndarray:
+        arr = np.ascontiguousarray(values, dtype=float)
+        if arr.shape != (size,):
+            raise ExportError(f"expected {what} of shape ({size},), got {arr.shape}")
+        return arr
+
+    def reset(self, x0: np.ndarray, t: float = 0.0) -> np.ndarray:
+        x0 = self._vector(x0, self.nx, "a state")
+        code = self._reset(float(t), self._ffi.from_buffer("double[]", x0), self._state_ptr)
+        if code == NOT_FINITE:
+            raise ExportError("the initial estimate or time is not finite")
+        self._started = True
+        return self.estimate
+
+    def due(self, t: float) -> bool:
+        n = t * self.rate
+        return abs(n - round(n)) < 1e-6
+
+    def measure(self, x: np.ndarray, t: float, rng: np.random.Generator) -> np.ndarray | None:
+        if self.sensors is None:
+            raise ExportError("give the compiled estimator its sensors to simulate readings")
+        return self.sensors.read(x, rng) if self.due(t) else None
+
+    def step(self, t: float, y: np.ndarray, u: np.ndarray | None) -> tuple[int, np.ndarray]:
+        """One C filter step; (return code, estimate)."""
+        y = self._vector(y, self.ny, "a reading")
+        buf = self._ffi.from_buffer
+        u_ptr = self._ffi.NULL
+        if u is not None:
+            u = self._vector(u, self.nu, "an action")
+            u_ptr = buf("double[]", u)
+        code = self._update(float(t), buf("double[]", y), u_ptr, self._state_ptr)
+        return code, self.estimate
+
+    def update(self, t: float, y: np.ndarray | None, u: np.ndarray | None) -> np.ndarray:
+        if not self._started:
+            raise ExportError("reset the compiled estimator with an initial estimate first")
+        if y is None:
+            raise ExportError(
+                f"the exported filter runs once per sensor sample ({self.rate:g} Hz): run the "
+                "loop at the sensors' rate"
+            )
+        code, x = self.step(t, y, u)
+        if code == NOT_FINITE:
+            raise FloatingPointError("a reading or the applied action is not finite")
+        return x
+
+    def __repr__(self) -> str:
+        return (
+            f"CompiledEstimator({self.robot_name!r}, {self.kind}, nx={self.nx}, ny={self.ny}, "
+            f"nz={self.nz})"
+        )
+
+
+def load_compiled_estimator(
+    folder: str | Path, *, sensors: Any = None, prefix: str = "plqr"
+) -> CompiledEstimator:
+    """Compile the estimator export in ``folder`` (as :func:`load_compiled`) and load it.
+
+    Parameters
+    ----------
+    folder:
+        The export's folder (only read).
+    sensors:
+        A :class:`~parallel_lqr.estimation.Sensors`, to simulate readings in the loop.
+
+    Raises
+    ------
+    ExportError
+        When the folder holds no estimator export, or compilation fails.
+    """
+    folder = Path(folder)
+    constants = read_estimator_header(folder, prefix)
+    with tempfile.TemporaryDirectory(prefix="plqr-build-") as tmp:
+        lib_path = compile_c(
+            [folder / f"{prefix}_estimator.c"],
+            Path(tmp) / f"lib{prefix}_estimator.so",
+            shared=True,
+        )
+        return CompiledEstimator(lib_path, prefix, constants, sensors)
+
+
 __all__ = [
     "C_FLAGS",
     "NOT_FINITE",
+    "CEstimatorExport",
     "CExport",
+    "CompiledEstimator",
     "CompiledLaw",
     "compile_c",
     "compiler",
     "load_compiled",
+    "load_compiled_estimator",
+    "read_estimator_header",
     "read_header",
     "write_c",
+    "write_estimator_c",
 ]

@@ -8,8 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from parallel_lqr.errors import ControllerError
-from parallel_lqr.export.build import CExport, write_c
+from parallel_lqr.errors import ControllerError, ExportError
+from parallel_lqr.estimation import ESTIMATORS, SteadyStateKalman, TrajectoryKalman, sensors_for
+from parallel_lqr.export.build import CExport, write_c, write_estimator_c
+from parallel_lqr.export.estimator import exported_estimator
 from parallel_lqr.export.law import exported_law
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, Weight, default_weights
 from parallel_lqr.preload import holding_equilibrium
@@ -43,6 +45,8 @@ def export_robot(
     k_u: Weight | None = None,
     prefix: str = "plqr",
     reference_name: str | None = None,
+    sensors: Any = None,
+    estimator: str = "kalman",
 ) -> tuple[CExport, dict[str, Any]]:
     """Design a law for ``robot`` and write its C export into ``folder``.
 
@@ -69,6 +73,14 @@ def export_robot(
         Prefix of the C names and files.
     reference_name:
         How the header names the reference (its file, say).
+    sensors:
+        Also export the estimator of the LQG loop on these sensors (``"actuated"``,
+        ``"all"``, a sensors file or a :class:`~parallel_lqr.estimation.Sensors`):
+        ``<prefix>_estimator.h`` and ``.c``, the linear counterpart of the
+        steady-state filter at the pose or of the trajectory filter along the
+        reference (:func:`~parallel_lqr.export.estimator.exported_estimator`).
+    estimator:
+        Which estimator: ``"kalman"`` (the only one with a linear form).
 
     Returns
     -------
@@ -110,7 +122,34 @@ def export_robot(
             u0=eq.u.tolist(),
             preload=np.atleast_1d(eq.preload).tolist(),
         )
+    if estimator not in ESTIMATORS:
+        raise ExportError(f"estimator must be one of {', '.join(ESTIMATORS)}, got {estimator!r}")
+    if sensors is not None and estimator != "kalman":
+        raise ExportError(
+            f"the {estimator} estimator has no C export (it needs forward kinematics); "
+            "export the Kalman filter (--estimator kalman)"
+        )
+    if sensors is not None:  # designed before anything is written: a refusal writes nothing
+        sensors = sensors_for(robot, sensors)
+        if trajectory is not None:
+            filt: Any = TrajectoryKalman(robot, trajectory, sensors, lqr=controller)
+        else:
+            filt = SteadyStateKalman(robot, eq, sensors=sensors)
+        tables = exported_estimator(
+            filt, lqr=controller if trajectory is not None else None, info=tuple(info)
+        )
     export = write_c(exported_law(controller, info=tuple(info)), folder, prefix=prefix)
+    if sensors is not None:
+        est_export = write_estimator_c(tables, folder, prefix=prefix)
+        summary["estimator"] = {
+            "kind": tables.kind,
+            "sensors": list(sensors.names),
+            "rate": tables.rate,
+            "n_state": tables.n_state,
+            "force_states": tables.n_force,
+            "header": str(est_export.header),
+            "source": str(est_export.source),
+        }
     summary.update(
         rate=rate,
         header=str(export.header),
