@@ -520,13 +520,13 @@ def _assert_same_records(a, b, *, rtol=RTOL, until=np.inf):
 
 
 # ------------------------------------------------------------- hardware loop
-def _build_loop(folder: Path, out: Path) -> Path:
-    return compile_c(
-        [ROOT / "examples" / "hardware_loop.c", folder / "plqr_law.c"],
-        out,
-        shared=False,
-        extra=(f"-I{folder}",),
-    )
+def _build_loop(folder: Path, out: Path, *, estimator: bool = False, extra=()) -> Path:
+    sources = [ROOT / "examples" / "hardware_loop.c", folder / "plqr_law.c"]
+    if estimator:
+        sources.append(folder / "plqr_estimator.c")
+    else:
+        extra = ("-DPLQR_LOOP_FULL_STATE", *extra)
+    return compile_c(sources, out, shared=False, extra=(f"-I{folder}", *extra))
 
 
 class _PipeController:
@@ -541,16 +541,39 @@ class _PipeController:
         return np.frombuffer(self.proc.stdout.read(8 * self.nu), dtype=float).copy()
 
 
+class _PipeLQG:
+    """The plant's side of the output-feedback loop: the simulator's estimator and
+    controller at once.  Each period it sends (t, y, u applied), reads (u, x_hat)."""
+
+    name = "hardware_loop"
+
+    def __init__(self, proc: subprocess.Popen, sensors, nu: int, nx: int) -> None:
+        self.proc, self.sensors, self.nu, self.nx = proc, sensors, nu, nx
+        self.u = np.zeros(nu)
+
+    def reset(self, x0, t=0.0):
+        return x0
+
+    def measure(self, x, t, rng):
+        return self.sensors.read(x, rng)
+
+    def update(self, t, y, u):
+        applied = np.zeros(self.nu) if u is None else u
+        self.proc.stdin.write(np.concatenate([[t], y, applied]).tobytes())
+        self.proc.stdin.flush()
+        out = np.frombuffer(self.proc.stdout.read(8 * (self.nu + self.nx)), dtype=float)
+        self.u = out[: self.nu].copy()
+        return out[self.nu :].copy()
+
+    def __call__(self, x, t):
+        return self.u
+
+
 def test_hardware_loop_skeleton_holds_the_five_bar_over_a_pipe(five_bar, fixed, tmp_path):
     export_c(fixed, tmp_path / "law")
     exe = _build_loop(tmp_path / "law", tmp_path / "loop")
-    _build_loop_realtime = compile_c(  # the real-time variant builds too
-        [ROOT / "examples" / "hardware_loop.c", tmp_path / "law" / "plqr_law.c"],
-        tmp_path / "loop_rt",
-        shared=False,
-        extra=(f"-I{tmp_path / 'law'}", "-DPLQR_LOOP_REALTIME"),
-    )
-    assert _build_loop_realtime.is_file()
+    # the real-time variant builds too
+    assert _build_loop(tmp_path / "law", tmp_path / "loop_rt", extra=("-DPLQR_LOOP_REALTIME",))
     eq = holding_equilibrium(five_bar, "upright")
     pushes = paper_disturbances(3.0, seed=0)
     with subprocess.Popen(
@@ -574,6 +597,47 @@ def test_hardware_loop_skeleton_holds_the_five_bar_over_a_pipe(five_bar, fixed, 
     np.testing.assert_array_equal(res_py.states, res_pipe.states)
 
 
+def test_hardware_loop_with_the_estimator_holds_the_five_bar_on_encoders_over_a_pipe(
+    five_bar, fixed, tmp_path
+):
+    # output feedback: the loop reads the two encoders and the applied torque, runs the
+    # exported filter and the law at 1 kHz; the record equals the Python run of the same
+    # law and the same linear filter (LinearKalman) bit for bit, estimates included.
+    # Case A's pushes scaled to 2 N: the linear filter's range at the singular pose
+    # (docs/export.md: it loses the pose under the paper's 15 N pushes)
+    from parallel_lqr.estimation import SteadyStateKalman
+    from parallel_lqr.export import LinearKalman, export_estimator_c
+
+    eq = holding_equilibrium(five_bar, "upright")
+    kalman = SteadyStateKalman(five_bar, eq, sensors="actuated")
+    export_c(fixed, tmp_path / "law")
+    tables = export_estimator_c(kalman, tmp_path / "law").estimator
+    exe = _build_loop(tmp_path / "law", tmp_path / "loop", estimator=True)
+    assert _build_loop(
+        tmp_path / "law", tmp_path / "loop_rt", estimator=True, extra=("-DPLQR_LOOP_REALTIME",)
+    )
+    pushes = paper_disturbances(3.0, seed=0, max_force=2.0)
+    options = SimulationOptions(disturbances=pushes, effort_limit=True, seed=3)
+    with subprocess.Popen(
+        [str(exe)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    ) as proc:
+        pipe = _PipeLQG(proc, kalman.sensors, five_bar.nu, five_bar.nx)
+        res_pipe = simulate(five_bar, pipe, eq.x, 3.0, options, estimator=pipe)
+        proc.stdin.close()
+        log = proc.stderr.read().decode()
+        assert proc.wait(timeout=10) == 0
+    # 3001 samples: the filter also takes the last one, where the run ends
+    assert "hardware_loop: five_bar, 3001 periods, 0 refused inputs" in log
+    res_py = simulate(
+        five_bar, fixed, eq.x, 3.0, options, estimator=LinearKalman(tables, kalman.sensors)
+    )
+    nq = five_bar.nq
+    assert res_py.diverged_at is None and np.abs(res_py.states[:, :nq] - eq.x[:nq]).max() < 0.1
+    np.testing.assert_array_equal(res_py.states, res_pipe.states)
+    np.testing.assert_array_equal(res_py.actions, res_pipe.actions)
+    np.testing.assert_array_equal(res_py.estimates, res_pipe.estimates)
+
+
 def test_hardware_loop_keeps_the_last_command_on_a_nan_state(fixed, tmp_path):
     export_c(fixed, tmp_path / "law")
     exe = _build_loop(tmp_path / "law", tmp_path / "loop")
@@ -584,6 +648,24 @@ def test_hardware_loop_keeps_the_last_command_on_a_nan_state(fixed, tmp_path):
     proc = subprocess.run([str(exe)], input=frames, capture_output=True, check=True)
     u = np.frombuffer(proc.stdout, dtype=float).reshape(2, -1)
     assert np.array_equal(u[0], u[1])
+    assert "2 periods, 1 refused inputs" in proc.stderr.decode()
+
+
+def test_hardware_loop_keeps_the_last_estimate_on_a_nan_reading(fixed, five_bar, tmp_path):
+    from parallel_lqr.estimation import SteadyStateKalman
+    from parallel_lqr.export import export_estimator_c
+
+    eq = holding_equilibrium(five_bar, "upright")
+    kalman = SteadyStateKalman(five_bar, eq, sensors="actuated")
+    export_c(fixed, tmp_path / "law")
+    export_estimator_c(kalman, tmp_path / "law")
+    exe = _build_loop(tmp_path / "law", tmp_path / "loop", estimator=True)
+    y = kalman.sensors.h(fixed.result.x0) + 1e-3
+    u = fixed.result.u0
+    frames = np.concatenate([[0.0], y, u, [0.001], [np.nan, y[1]], u]).tobytes()
+    proc = subprocess.run([str(exe)], input=frames, capture_output=True, check=True)
+    out = np.frombuffer(proc.stdout, dtype=float).reshape(2, -1)
+    assert np.array_equal(out[0], out[1])  # the same estimate, so the same command
     assert "2 periods, 1 refused inputs" in proc.stderr.decode()
 
 

@@ -379,3 +379,22 @@ def test_export_estimator_bad_input_is_one_line_and_exit_2(args, message, tmp_pa
     assert re.search(message, proc.stderr), proc.stderr
     assert "Traceback" not in proc.stderr
     assert not (tmp_path / "plqr_law.h").exists()  # a refusal writes nothing
+
+
+def test_the_timing_loop_runs_the_compiled_filter(fixed_export):
+    from parallel_lqr.export.timing import time_c_estimator
+
+    export = fixed_export[0]
+    tab = export.estimator
+    n = 64
+    mean, best = time_c_estimator(
+        export.header.parent,
+        np.arange(n) / tab.rate,
+        np.repeat(tab.readings, n, axis=0),
+        np.repeat(tab.actions, n, axis=0),
+        repeats=2,
+        rounds=2,
+    )
+    assert mean.shape == best.shape == (2,) and (best > 0).all() and (mean >= best).all()
+    with pytest.raises(ExportError, match="timing samples"):
+        time_c_estimator(export.header.parent, np.zeros(2), np.zeros((2, 5)), np.zeros((2, 2)))

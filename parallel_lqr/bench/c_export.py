@@ -5,7 +5,10 @@ planned reference (the five-bar's 3401-knot ``throw.npz`` when it is there, else
 the section-1 reference) are exported with :func:`parallel_lqr.export.export_c`
 and timed by a compiled C loop (:func:`parallel_lqr.export.timing.time_c_law`);
 calling them from Python is measured separately (bare cffi call and the
-:class:`~parallel_lqr.export.CompiledLaw` wrapper).
+:class:`~parallel_lqr.export.CompiledLaw` wrapper).  The exported estimator
+(``plqr_estimator_update``, the linear Kalman filter of the LQG loop on the
+robot's default sensors) is timed the same way, at the fixed point and along the
+reference, when the robot's filters can be built there.
 """
 
 from __future__ import annotations
@@ -17,8 +20,10 @@ import numpy as np
 
 from parallel_lqr.bench.harness import Settings, stats, target
 from parallel_lqr.bench.sections import Case
-from parallel_lqr.export import export_c, load_compiled
-from parallel_lqr.export.timing import time_c_law, time_python_calls
+from parallel_lqr.errors import ParallelLQRError
+from parallel_lqr.estimation import SteadyStateKalman, TrajectoryKalman
+from parallel_lqr.export import export_c, export_estimator_c, load_compiled
+from parallel_lqr.export.timing import time_c_estimator, time_c_law, time_python_calls
 from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
 from parallel_lqr.trajectory import Trajectory
 
@@ -75,11 +80,38 @@ def bench_c_export(case: Case, settings: Settings, seed: int = 0) -> dict[str, A
             "cffi_call": stats(calls["cffi"]),
             "compiled_law_call": stats(calls["wrapper"]),
         }
+    estimators: dict[str, Any] = {}
+    try:
+        filters = {"estimator_fixed_point": (SteadyStateKalman(robot, case.equilibrium), None)}
+    except ParallelLQRError:
+        filters = {}
+    try:
+        filters["estimator_trajectory"] = (
+            TrajectoryKalman(robot, reference, lqr=tracking),
+            tracking,
+        )
+    except ParallelLQRError:
+        pass
+    for est_name, (filt, lqr) in filters.items():
+        with tempfile.TemporaryDirectory(prefix="plqr-bench-") as tmp:
+            tables = export_estimator_c(filt, tmp, lqr=lqr).estimator
+            # the samples in order along the schedule (one knot each), readings and
+            # actions near the reference's
+            k = np.arange(n) % tables.n_knots
+            ts = tables.times[k] if tables.n_knots > 1 else np.arange(n) / tables.rate
+            ys = tables.readings[k] + 1e-4 * rng.standard_normal((n, tables.ny))
+            us = tables.actions[k] + 1.0 * rng.standard_normal((n, tables.nu))
+            c_mean, c_best = time_c_estimator(
+                tmp, ts, ys, us, repeats=passes, rounds=settings.repeats
+            )
+        timings[est_name] = {"c": stats(c_best), "c_mean": stats(c_mean)}
+        estimators[est_name] = {"knots": tables.n_knots, "filter_states": tables.n_filter}
     return {
         "reference": name,
         "knots": int(reference.times.size),
         "samples": n,
         "timings": timings,
+        "estimators": estimators,
         "targets": [
             target("C fixed-point law per call [s]", medians["fixed_point"], "c_fixed_point_time"),
             target(

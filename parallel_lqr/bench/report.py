@@ -225,6 +225,16 @@ def _format_c_export(sec: Mapping[str, Any]) -> list[str]:
             f"from Python: cffi call {_fmt_t(t['cffi_call'])}, "
             f"CompiledLaw {_fmt_t(t['compiled_law_call'])}"
         )
+    for est, title in (
+        ("estimator_fixed_point", "fixed point"),
+        ("estimator_trajectory", "trajectory "),
+    ):
+        if est in sec["timings"]:
+            t = sec["timings"][est]
+            lines.append(
+                f"  estimator, {title}: plqr_estimator_update C {_fmt_t(t['c'])} "
+                f"(best pass; mean {_fmt_t(t['c_mean'])})"
+            )
     return lines
 
 

@@ -20,7 +20,12 @@ from pathlib import Path
 import numpy as np
 
 from parallel_lqr.errors import ExportError
-from parallel_lqr.export.build import CompiledLaw, compile_c, read_header
+from parallel_lqr.export.build import (
+    CompiledLaw,
+    compile_c,
+    read_estimator_header,
+    read_header,
+)
 
 _TIMING_MAIN = r"""/* Timing loop for {p}_control: n samples (t, x), r timed passes over them. */
 #define _POSIX_C_SOURCE 199309L
@@ -127,6 +132,108 @@ def time_c_law(
             mean.append(1e-9 * float(fields[0]))
             best.append(1e-9 * float(fields[1]))
     return np.array(mean), np.array(best)
+
+
+_ESTIMATOR_MAIN = r"""/* Timing loop for {p}_estimator_update: n samples (t, y, u), r passes. */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "{p}_estimator.h"
+
+#define ROW (1 + {E}_NY + {E}_NU)
+
+int main(int argc, char **argv)
+{{
+    FILE *f;
+    long n, r, i, k;
+    double *samples, x_hat[{E}_NSTATE], sink = 0.0, total = 0.0, best = -1.0, pass;
+    struct timespec a, b;
+    if (argc != 4) return 2;
+    n = atol(argv[2]);
+    r = atol(argv[3]);
+    samples = malloc(sizeof(double) * (size_t)n * ROW);
+    f = fopen(argv[1], "rb");
+    if (!samples || !f || fread(samples, sizeof(double) * ROW, (size_t)n, f) != (size_t)n)
+        return 3;
+    fclose(f);
+    {p}_estimator_reset(samples[0], {p}_estimator_start, x_hat);
+    for (i = 0; i < n; ++i) {{ /* warm-up pass */
+        const double *s = samples + i * ROW;
+        {p}_estimator_update(s[0], s + 1, s + 1 + {E}_NY, x_hat);
+        sink += x_hat[0];
+    }}
+    for (k = 0; k < r; ++k) {{
+        {p}_estimator_reset(samples[0], {p}_estimator_start, x_hat);
+        clock_gettime(CLOCK_MONOTONIC, &a);
+        for (i = 0; i < n; ++i) {{
+            const double *s = samples + i * ROW;
+            {p}_estimator_update(s[0], s + 1, s + 1 + {E}_NY, x_hat);
+            sink += x_hat[0];
+        }}
+        clock_gettime(CLOCK_MONOTONIC, &b);
+        pass = (double)(b.tv_sec - a.tv_sec) * 1e9 + (double)(b.tv_nsec - a.tv_nsec);
+        total += pass;
+        if (best < 0.0 || pass < best) best = pass;
+    }}
+    printf("%.6f %.6f %.17g\n", total / ((double)n * (double)r), best / (double)n, sink);
+    free(samples);
+    return 0;
+}}
+"""
+
+
+def _run_timing(exe: Path, data: Path, n: int, repeats: int, rounds: int) -> tuple:
+    mean, best = [], []
+    for _ in range(max(1, rounds)):
+        proc = subprocess.run(
+            [str(exe), str(data), str(n), str(repeats)], capture_output=True, text=True, check=False
+        )
+        if proc.returncode != 0:
+            raise ExportError(
+                f"the timing loop failed (exit {proc.returncode}): {proc.stderr.strip()}"
+            )
+        fields = proc.stdout.split()
+        mean.append(1e-9 * float(fields[0]))
+        best.append(1e-9 * float(fields[1]))
+    return np.array(mean), np.array(best)
+
+
+def time_c_estimator(
+    folder: str | Path,
+    times: np.ndarray,
+    readings: np.ndarray,
+    actions: np.ndarray,
+    *,
+    repeats: int = 200,
+    rounds: int = 1,
+    prefix: str = "plqr",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Seconds per ``<prefix>_estimator_update`` call, measured by a compiled C loop
+    over the samples (t, y, u_applied) in order (the filter runs on, one buffer);
+    (mean over the passes, best pass) per round, as :func:`time_c_law`."""
+    folder = Path(folder)
+    constants = read_estimator_header(folder, prefix)
+    ny, nu = int(constants["NY"]), int(constants["NU"])
+    readings, actions = np.asarray(readings, dtype=float), np.asarray(actions, dtype=float)
+    n = len(times)
+    if readings.shape != (n, ny) or actions.shape != (n, nu):
+        raise ExportError(f"timing samples: expected (n,) times, (n, {ny}) y and (n, {nu}) u")
+    table = np.ascontiguousarray(np.column_stack([np.asarray(times, float), readings, actions]))
+    with tempfile.TemporaryDirectory(prefix="plqr-timing-") as tmp:
+        tmp_path = Path(tmp)
+        main = tmp_path / "timing_estimator.c"
+        text = _ESTIMATOR_MAIN.format(p=prefix, E=prefix.upper() + "_EST")
+        main.write_text(text, encoding="utf-8")
+        exe = compile_c(
+            [main, folder / f"{prefix}_estimator.c"],
+            tmp_path / "timing",
+            shared=False,
+            extra=(f"-I{folder}",),
+        )
+        data = tmp_path / "samples.bin"
+        table.tofile(data)
+        return _run_timing(exe, data, n, repeats, rounds)
 
 
 def time_python_calls(
