@@ -49,6 +49,7 @@ from parallel_lqr import arguments
 from parallel_lqr.cases import HoldOptions, TrackOptions, hold_run, track_run
 from parallel_lqr.errors import ParallelLQRError
 from parallel_lqr.files import short
+from parallel_lqr.joints import unit_label
 from parallel_lqr.robot import ParallelRobot, load_robot
 from parallel_lqr.trajectory import Trajectory
 
@@ -342,7 +343,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
             options = replace(trial.options, seed=trial.seed, **changes)
             reference = _cached(
                 ("reference", trial.reference),
-                lambda: Trajectory.load(Path(str(trial.reference)), nx=robot.nx),
+                lambda: Trajectory.load(Path(str(trial.reference)), robot=robot),
             )
             lqr = None
             if trial.controller == "lqr":
@@ -704,8 +705,29 @@ def recovery_map(
         return axes, np.where(counts > 0, hits / np.maximum(counts, 1), np.nan)
 
 
-def summary(rows: Sequence[Mapping[str, Any]], controller: str = "lqr") -> dict[str, Any]:
-    """Success rate, peak-error quantiles, largest action and failed seeds of one controller."""
+def summary_units(robot: ParallelRobot) -> dict[str, str]:
+    """The units of a campaign's errors and actions, by the robot's joint types.
+
+    A row's ``max_error`` and ``final_error`` are the largest joint error
+    (rad for revolute and ball joints, m for prismatic ones), ``max_action`` the
+    largest action (N m or N): ``rad | m`` when the joints mix both.
+    """
+    return {
+        "error": unit_label(robot.velocity_units("position")),
+        "action": unit_label(robot.actuator_units),
+    }
+
+
+def summary(
+    rows: Sequence[Mapping[str, Any]],
+    controller: str = "lqr",
+    units: Mapping[str, str] | None = None,
+) -> dict[str, Any]:
+    """Success rate, peak-error quantiles, largest action and failed seeds of one controller.
+
+    ``units`` (:func:`summary_units`) is copied into the summary, which then
+    says in what its errors and actions are.
+    """
     mine = [r for r in rows if r["controller"] == controller]
     if not mine:
         return {"trials": 0}
@@ -722,6 +744,7 @@ def summary(rows: Sequence[Mapping[str, Any]], controller: str = "lqr") -> dict[
         },
         "max_action": float(max(r["max_action"] for r in mine)),
         "failed_seeds": sorted({r["seed"] for r in mine if not r[key]}),
+        **({"units": dict(units)} if units is not None else {}),
     }
 
 
@@ -747,7 +770,7 @@ def hold_campaign(
         result = run_campaign(
             cases, table, scheduler=scheduler, workers=workers, resume=resume, progress=progress
         )
-        out = summary(result.rows, options.controller)
+        out = summary(result.rows, options.controller, summary_units(load_robot(robot_path)))
     if path is not None:
         out["csv"] = str(result.path)
     return out
@@ -775,7 +798,8 @@ def track_campaign(
         result = run_campaign(
             cases, table, scheduler=scheduler, workers=workers, resume=resume, progress=progress
         )
-        out: dict[str, Any] = {name: summary(result.rows, name) for name in controllers}
+        units = summary_units(load_robot(robot_path))
+        out: dict[str, Any] = {name: summary(result.rows, name, units) for name in controllers}
     if path is not None:
         out["csv"] = str(result.path)
     return out

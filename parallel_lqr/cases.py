@@ -483,14 +483,6 @@ def horizontal_push_direction(
     return tuple(float(c) for c in direction)  # type: ignore[return-value]
 
 
-def _reference_state(reference: Trajectory, t: float, between: Any) -> np.ndarray:
-    """x0(t), interpolated on the manifold when ``between`` is given (ball joints)."""
-    if between is None or reference.interpolate is not None:
-        return reference.at(t)[0]
-    k, w = reference.locate(t)
-    return between(reference.states[k], reference.states[k + 1], w)
-
-
 def check_effort(robot: ParallelRobot, needed: np.ndarray, what: str, way_out: str) -> np.ndarray:
     """The URDF effort limits, after checking that ``needed`` (per actuator) fits in them.
 
@@ -883,8 +875,8 @@ def track_run(
         if out is not None:
             keep_partial(exc, Path(out) / (stem or f"track_{options.controller}"))
         raise
-    between = robot.state_interpolate if robot.nq != robot.nv else None
-    refs = np.array([_reference_state(reference, t, between) for t in res.times])
+    on_manifold = reference.for_robot(robot)  # a hand-made reference may blend linearly
+    refs = np.array([on_manifold.at(t)[0] for t in res.times])
     err = joint_errors(robot, res.states, refs)
     report = TrackReport(
         result=res,
@@ -944,6 +936,8 @@ def write_track_figure(
 def _run_errors(report: TrackReport, robot: ParallelRobot | None) -> np.ndarray:
     """The largest joint error at each recorded time of a case-B run [rad or m]."""
     res, reference = report.result, report.reference
+    if robot is not None:
+        reference = reference.for_robot(robot)
     refs = np.array([reference.at(t)[0] for t in res.times])
     if robot is not None:
         return joint_errors(robot, res.states, refs)

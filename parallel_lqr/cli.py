@@ -839,6 +839,7 @@ def _campaign(
     """``--trials``: the campaign's CSV (row by row), its map with ``--sweep``, a summary."""
     from parallel_lqr import campaigns
     from parallel_lqr.plotting import plot_recovery_map, save_figure
+    from parallel_lqr.robot import load_robot
 
     sweeps = [campaigns.Sweep.parse(text) for text in args.sweep]
     trials = campaigns.campaign_trials(
@@ -859,8 +860,9 @@ def _campaign(
         print(f"parallel-lqr: {exc}", file=sys.stderr)
         return 128 + exc.signal_number
     reports: dict[str, Any] = {}
+    units = campaigns.summary_units(load_robot(args.robot))
     for name in controllers:
-        rep = campaigns.summary(result.rows, name)
+        rep = campaigns.summary(result.rows, name, units)
         rep["csv"] = str(table)
         if sweeps:
             axes, rates = campaigns.recovery_map(result.rows, sweeps, name)
@@ -883,7 +885,12 @@ def _campaign(
         return 0
     key = "recovery_rate" if case == "hold" else "success_rate"
     for name, rep in reports.items():
-        print(f"{name}: {key.replace('_', ' ')} {rep[key]:.1%} over {rep['trials']} trials")
+        peak = rep["max_error"]
+        print(
+            f"{name}: {key.replace('_', ' ')} {rep[key]:.1%} over {rep['trials']} trials, peak "
+            f"error median {peak['median']:.3g} {units['error']} (p95 {peak['p95']:.3g}), max "
+            f"action {rep['max_action']:.4g} {units['action']}"
+        )
     print(f"wrote {table} ({result.ran} trials run now, {len(result.rows)} in the table)")
     return 0
 
@@ -974,8 +981,7 @@ def _reference(robot: Any, path: str | None) -> Any:
 
     if path is None:
         path = str(_default_reference(robot))
-    reference = Trajectory.load(Path(path), nx=robot.nx, nu=robot.nu)
-    return reference.on_manifold(robot, str(path))
+    return Trajectory.load(Path(path), robot=robot)
 
 
 def _cmd_singularities(args: argparse.Namespace) -> int:

@@ -56,10 +56,12 @@ class Trajectory:
     meta:
         Free-form metadata (robot name, task, crossing times, ...).
     interpolate:
-        ``interpolate(x0, x1, s)`` between knots; linear when not given.  A
-        robot with ball joints passes
-        :meth:`~parallel_lqr.robot.ParallelRobot.state_interpolate`, so that
-        interpolated quaternions stay unit (Pinocchio's ``interpolate``).
+        ``interpolate(x0, x1, s)`` between knots; linear when not given.
+        :meth:`for_robot` sets it to the robot's
+        :meth:`~parallel_lqr.robot.ParallelRobot.state_interpolate` when the
+        robot has ball joints (nq != nv), so that interpolated quaternions stay
+        unit (Pinocchio's ``interpolate``); a reference read from a file for a
+        robot (``load(path, robot=...)``, :meth:`on_manifold`) gets it so.
     """
 
     times: np.ndarray
@@ -139,8 +141,29 @@ class Trajectory:
             k = int(np.searchsorted(times, t, side="right")) - 1
         return k, float((t - times[k]) / (times[k + 1] - times[k]))
 
+    def for_robot(self, robot: Any) -> Trajectory:
+        """This reference, interpolated between knots on ``robot``'s configuration manifold.
+
+        With ball joints (``robot.nq != robot.nv``) the states are blended by
+        ``robot.state_interpolate`` (the geodesic in q, linear in v); otherwise
+        linear blending is that geodesic already, and the reference is returned
+        as it is.
+        """
+        if robot.nq == robot.nv or self.interpolate is not None:
+            return self
+        return Trajectory(
+            self.times,
+            self.states,
+            self.actions,
+            self.joint_names,
+            self.actuated_names,
+            dict(self.meta),
+            robot.state_interpolate,
+        )
+
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Linearly interpolated (x0(t), u0(t)); held constant outside [t0, tf]."""
+        """Interpolated (x0(t), u0(t)): linearly, or with :attr:`interpolate` for the
+        states; held constant outside [t0, tf]."""
         k, w = self.locate(t)
         s, a = self.states, self.actions
         if self.interpolate is not None:
@@ -188,7 +211,14 @@ class Trajectory:
         return write_record(path, arrays, self.meta, table, error=TrajectoryError)
 
     @classmethod
-    def load(cls, path: str | Path, nx: int | None = None, nu: int | None = None) -> Trajectory:
+    def load(
+        cls,
+        path: str | Path,
+        nx: int | None = None,
+        nu: int | None = None,
+        *,
+        robot: Any = None,
+    ) -> Trajectory:
         """Read a trajectory written by :meth:`save`.
 
         Parameters
@@ -197,6 +227,10 @@ class Trajectory:
             A ``.npz`` or ``.csv`` file.
         nx, nu:
             Expected numbers of states and actions (checked when given).
+        robot:
+            The robot the reference is for: its sizes are checked, the
+            reference is checked against its state manifold
+            (:meth:`on_manifold`) and interpolated on it (:meth:`for_robot`).
 
         Raises
         ------
@@ -220,10 +254,13 @@ class Trajectory:
             raise TrajectoryError(
                 text if text.startswith(str(path)) else f"{path}: {text}"
             ) from None
+        if robot is not None:
+            nx = robot.nx if nx is None else nx
+            nu = robot.nu if nu is None else nu
         for label, want, got in (("states", nx, traj.nx), ("actions", nu, traj.nu)):
             if want is not None and got != want:
                 raise TrajectoryError(f"{path}: expected {want} {label} per knot, got {got}")
-        return traj
+        return traj if robot is None else traj.on_manifold(robot, str(path))
 
     @classmethod
     def _load_npz(cls, path: Path) -> Trajectory:
@@ -284,7 +321,8 @@ class Trajectory:
         Knots with ||F(x)|| <= :data:`MANIFOLD_TOL` are kept; if the largest
         residual is at most :data:`PROJECT_TOL` every knot is projected and a
         :class:`TrajectoryWarning` says by how much; beyond, the reference is
-        refused.
+        refused.  The result interpolates on the robot's manifold
+        (:meth:`for_robot`).
 
         Parameters
         ----------
@@ -299,7 +337,7 @@ class Trajectory:
         residuals = np.array([np.linalg.norm(robot.state_constraint(x)) for x in self.states])
         worst = int(np.argmax(residuals))
         if residuals[worst] <= MANIFOLD_TOL:
-            return self
+            return self.for_robot(robot)
         if residuals[worst] > PROJECT_TOL:
             raise TrajectoryError(
                 f"{name}: knot {worst} (t = {self.times[worst]:.6g} s) is off the state manifold "
@@ -315,8 +353,14 @@ class Trajectory:
             stacklevel=2,
         )
         return Trajectory(
-            self.times, states, self.actions, self.joint_names, self.actuated_names, dict(self.meta)
-        )
+            self.times,
+            states,
+            self.actions,
+            self.joint_names,
+            self.actuated_names,
+            dict(self.meta),
+            self.interpolate,
+        ).for_robot(robot)
 
     def _state_labels(self) -> list[str]:
         # joint_names label the configuration entries; with ball joints nq > nv

@@ -3,6 +3,7 @@ interrupts, and the same table from one process, two processes and a Dask cluste
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -249,3 +250,25 @@ def test_a_signal_keeps_the_finished_trials_and_leaves_no_worker_behind(
     done = subprocess.run(_cli(*args, "--resume"), capture_output=True, text=True, env=env)
     assert done.returncode == 0, done.stderr
     assert table.read_text() == uninterrupted_cli_table
+
+
+@pytest.mark.parametrize(
+    ("name", "error", "action"), [("five_bar", "rad", "N m"), ("two_rpr", "rad | m", "N")]
+)
+def test_the_campaign_summary_line_takes_the_units_of_the_joint_types(
+    name, error, action, tmp_path, capsys
+):
+    from parallel_lqr.cli import main
+
+    status = main(
+        [
+            "stabilize", name, "--trials", "1", "--workers", "1", "--duration", "2",
+            "--out", str(tmp_path),
+        ]
+    )  # fmt: skip
+    assert status == 0
+    line = capsys.readouterr().out.splitlines()[0]
+    assert line.startswith("lqr: recovery rate 100.0% over 1 trials, peak error median ")
+    assert f" {error} (p95 " in line and line.endswith(f" {action}")
+    saved = json.loads((tmp_path / "stabilize.json").read_text())
+    assert saved["units"] == {"error": error, "action": action}

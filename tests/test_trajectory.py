@@ -60,3 +60,54 @@ def test_bad_trajectories_are_reported(tmp_path):
         Trajectory.load(tmp_path / "junk.npz")
     with pytest.raises(TrajectoryError, match="expected a .npz or .csv"):
         ramp().save(tmp_path / "ref.txt")
+
+
+def _ball_reference(robot) -> Trajectory:
+    """Two knots at rest, home then upright: the ball elbow turns by about 1.7 rad."""
+    states = np.array(
+        [np.concatenate([robot.pose(p), np.zeros(robot.nv)]) for p in ("home", "upright")]
+    )
+    actions = np.zeros((2, robot.nu))
+    return Trajectory(np.array([0.0, 1.0]), states, actions, robot.configuration_names)
+
+
+def test_a_trajectory_loaded_for_a_ball_joint_robot_interpolates_on_the_manifold(
+    ball_five_bar, tmp_path
+):
+    import pinocchio as pin
+
+    robot = ball_five_bar
+    assert robot.nq != robot.nv
+    path = _ball_reference(robot).save(tmp_path / "ref.npz")
+    bare = Trajectory.load(path)
+    loaded = Trajectory.load(path, robot=robot)
+    q0, q1 = (robot.split(x)[0] for x in bare.states)
+    ball = slice(robot.model.joints[robot.model.getJointId("q2")].idx_q, None)
+    for t in (0.25, 0.5, 0.9):
+        x, _ = loaded.at(t)
+        q, v = robot.split(x)
+        assert np.allclose(q, pin.interpolate(robot.model, q0, q1, t), atol=1e-14)
+        assert np.allclose(v, 0.0)
+        quat = q[ball][:4]
+        assert abs(np.linalg.norm(quat) - 1.0) < 1e-14  # the linear blend is not unit:
+        linear = robot.split(bare.at(t)[0])[0][ball][:4]
+        assert abs(np.linalg.norm(linear) - 1.0) > 1e-3
+    # a reference checked for the robot by hand gets the same interpolation
+    assert np.allclose(bare.on_manifold(robot).at(0.5)[0], loaded.at(0.5)[0], atol=1e-15)
+    assert np.allclose(loaded.resample(0.25).states[2], loaded.at(0.5)[0], atol=1e-15)
+
+
+def test_a_robot_without_ball_joints_keeps_linear_interpolation(five_bar, tmp_path):
+    states = np.array(
+        [np.concatenate([five_bar.pose(p), np.zeros(five_bar.nv)]) for p in ("home", "upright")]
+    )
+    traj = Trajectory(np.array([0.0, 1.0]), states, np.zeros((2, five_bar.nu)))
+    loaded = Trajectory.load(traj.save(tmp_path / "ref.npz"), robot=five_bar)
+    assert loaded.interpolate is None
+    assert np.allclose(loaded.at(0.5)[0], 0.5 * (states[0] + states[1]))
+
+
+def test_loading_for_a_robot_checks_the_sizes_against_it(five_bar, ball_five_bar, tmp_path):
+    path = _ball_reference(ball_five_bar).save(tmp_path / "ball.npz")
+    with pytest.raises(TrajectoryError, match=r"ball\.npz: expected 8 states per knot, got 13"):
+        Trajectory.load(path, robot=five_bar)

@@ -355,8 +355,7 @@ def plan_shooting(
         robot.configuration_names,
         robot.actuated_names,
         info,
-        robot.state_interpolate if robot.nq != robot.nv else None,
-    )
+    ).for_robot(robot)
     return PlanResult(
         trajectory=trajectory,
         profile=profile,
