@@ -233,6 +233,11 @@ class HoldReport(_RunReport):
         The same figures per unit ({"rad": ..., "m": ...}, {"N m": ..., "N": ...}).
     units:
         Units of each joint and actuator (:func:`units_of`).
+    shortfall:
+        Why the run is not recovered, in one sentence (None when it is): the
+        divergence, the error above :data:`RECOVERY_TOL` before a push, or the
+        final error above the final tolerance, with the slowest closed-loop
+        mode's decay rate for the LQR.
     """
 
     result: SimulationResult
@@ -254,6 +259,7 @@ class HoldReport(_RunReport):
     final_error_by_unit: dict[str, float] = field(default_factory=dict)
     max_action_by_unit: dict[str, float] = field(default_factory=dict)
     units: dict[str, Any] = field(default_factory=dict)
+    shortfall: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (what ``parallel-lqr stabilize --json`` prints)."""
@@ -269,6 +275,7 @@ class HoldReport(_RunReport):
             "push_forces": [list(d.force) for d in self.result.disturbances],
             "push_frame": next((d.frame for d in self.result.disturbances if d.frame), None),
             "diverged_at": self.result.diverged_at,
+            "shortfall": self.shortfall,
             "offset": self.offset,
             "controller": self.controller,
             "pose": self.pose,
@@ -399,6 +406,12 @@ def hold_run(
     # the five-bar with 1e-4 rad encoders), so the end is judged as every recovery is
     final_tol = FINAL_TOL if estimator is None else RECOVERY_TOL
     score = score_hold(robot, res, rest, pushes, final_tol=final_tol)
+    shortfall = score["shortfall"]
+    if shortfall is not None and res.diverged_at is None and options.controller == "lqr":
+        shortfall += (
+            f"; the slowest closed-loop mode decays at {slowest_decay(ctrl.result):.3g} 1/s "
+            "(the LQR weights k_v and k_u set it)"
+        )
     report = HoldReport(
         result=res,
         equilibrium=eq,
@@ -406,6 +419,7 @@ def hold_run(
         pose=str(pose),
         rest=rest,
         recovered=score["recovered"],
+        shortfall=shortfall,
         max_error=score["max_error"],
         final_error=score["final_error"],
         max_action=score["max_action"],
@@ -601,6 +615,15 @@ def estimation_summary(robot: ParallelRobot, res: SimulationResult, est: Any) ->
     }
 
 
+def slowest_decay(result: Any) -> float:
+    """Decay rate of the slowest closed-loop mode of an LQR design [1/s]: -max Re(p),
+    or -max ln|z| / dt for a discrete design."""
+    poles = np.asarray(result.poles)
+    if result.dt:
+        return float(np.min(-np.log(np.abs(poles)) / result.dt))
+    return float(np.min(-poles.real))
+
+
 def score_hold(
     robot: ParallelRobot,
     res: SimulationResult,
@@ -627,15 +650,34 @@ def score_hold(
                 for x in res.states
             ]
         )
-    recovered = res.diverged_at is None and bool(err[-1] < final_tol)
-    # before each next push (and at the end) the error must be back under RECOVERY_TOL
-    for nxt in [*pushes[1:], None]:
-        end = res.times[-1] if nxt is None else nxt.start
-        before = np.searchsorted(res.times, end) - 1
+    unit = unit_label(robot.velocity_units("position"))
+    shortfall = None
+    if res.diverged_at is not None:
+        shortfall = f"diverged at {res.diverged_at:.3f} s"
+    # before each next push the error must be back under RECOVERY_TOL, and at the end
+    # under final_tol as well
+    end_tol = min(final_tol, RECOVERY_TOL)
+    for nxt in pushes[1:]:
+        before = np.searchsorted(res.times, nxt.start) - 1
         if before < 0 or before >= err.size or err[before] > RECOVERY_TOL:
-            recovered = False
+            shortfall = shortfall or (
+                f"error {err[before]:.2g} {unit} > {RECOVERY_TOL:g} {unit} at "
+                f"{res.times[before]:.3g} s, before the next push"
+                if 0 <= before < err.size
+                else "the run ended before its pushes"
+            )
+    if shortfall is None and not err.size:
+        shortfall = "no state was recorded"
+    elif shortfall is None and not err[-1] < end_tol:
+        quiet = res.times[-1] - max((p.start + p.duration for p in pushes), default=res.times[0])
+        shortfall = (
+            f"final error {err[-1]:.2g} {unit} > {end_tol:g} {unit}, {quiet:.3g} s after the "
+            "last push"
+        )
+    recovered = shortfall is None
     return {
         "recovered": recovered,
+        "shortfall": shortfall,
         "max_error": float(err.max()),
         "final_error": float(err[-1]),
         "max_action": float(np.abs(res.actions).max()),

@@ -678,7 +678,17 @@ def _position(values: Any) -> str:
 
 
 def _poles(pairs: Any) -> str:
-    return ", ".join(f"{re:.3g}{im:+.3g}j" if im else f"{re:.3g}" for re, im in pairs)
+    """``-6.6, 0+15.5j``: parts below 1e-9 of the pole's size are rounding, shown as 0."""
+
+    def part(value: float, size: float) -> float:
+        return 0.0 if abs(value) <= 1e-9 * size else value
+
+    out = []
+    for re_, im_ in pairs:
+        size = float(np.hypot(re_, im_))
+        re_, im_ = part(re_, size), part(im_, size)
+        out.append(f"{re_:.3g}{im_:+.3g}j" if im_ else f"{re_:.3g}")
+    return ", ".join(out)
 
 
 def _cmd_stabilize(args: argparse.Namespace) -> int:
@@ -752,6 +762,8 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
                 f"{_by_unit(rep['final_error_by_unit'], 2)}, max action "
                 f"{_by_unit(rep['max_action_by_unit'], 4)}"
             )
+            if rep["shortfall"] and not rep["recovered"]:
+                print(f"{name}: not recovered: {rep['shortfall']}")
             _limit_lines(name, rep["joint_limits"], rep["units"])
             _print_estimation(rep)
         idle = find_idle_motions(robot).dim

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -54,6 +55,20 @@ def test_score_hold_counts_recovery_before_each_next_push(five_bar):
     report = hold_run(five_bar, HoldOptions(duration=3.0))
     score = score_hold(five_bar, report.result, report.rest, report.result.disturbances)
     assert score["recovered"] == report.recovered and score["max_error"] == report.max_error
+
+
+def test_a_run_that_is_not_recovered_says_why(five_bar):
+    noisy = hold_run(five_bar, HoldOptions(duration=3.0, noise=0.01))
+    assert not noisy.recovered and noisy.diverged_at is None
+    assert re.fullmatch(
+        r"final error [0-9.e-]+ rad > 0\.001 rad, 1\.3 s after the last push; the slowest "
+        r"closed-loop mode decays at 2\.75 1/s \(the LQR weights k_v and k_u set it\)",
+        noisy.shortfall,
+    )
+    assert noisy.to_dict()["shortfall"] == noisy.shortfall
+    lost = hold_run(five_bar, HoldOptions(duration=4.0, max_force=200.0))
+    assert lost.shortfall == f"diverged at {lost.diverged_at:.3f} s"
+    assert hold_run(five_bar, HoldOptions(duration=3.0)).shortfall is None
 
 
 def test_track_run_and_the_comparison_write_records_figure_and_json(

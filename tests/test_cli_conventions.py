@@ -65,3 +65,12 @@ def test_stabilize_and_track_metavars_carry_units_and_defaults(capsys):
         assert "--duration S" in text or command == "track"
         assert "--disturbance-max N" in text and "--rate HZ" in text
         assert "controller (" in text and f"output folder (parallel-lqr-{command})" in text
+
+
+def test_pole_parts_at_rounding_level_print_as_zero():
+    from parallel_lqr.cli import _poles
+
+    assert (
+        _poles([(-2.34e-14, -20.6), (-21.9, 0.0), (-5.17, 13.7)]) == "0-20.6j, -21.9, -5.17+13.7j"
+    )
+    assert _poles([(1e-3, 1e-13)]) == "0.001"
