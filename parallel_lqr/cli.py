@@ -1148,7 +1148,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     from parallel_lqr.robot import load_robot
     from parallel_lqr.simulation import SimulationResult
-    from parallel_lqr.viewer import animate_states, robot_viewer, viewer_singularity
+    from parallel_lqr.viewer import animate_states, robot_viewer, show_pose
 
     robot = load_robot(args.robot)
     if args.html:
@@ -1162,8 +1162,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
         elif ref is not None:
             animate_states(viewer, robot, ref.times, ref.states)
         else:
-            q = robot.pose(args.pose)
-            viewer.display(q, viewer_singularity(robot, q))
+            show_pose(viewer, robot, robot.pose(args.pose))
         if args.html:
             print(f"wrote {viewer.save_html(args.html)}")
             return 0

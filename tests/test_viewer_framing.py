@@ -42,3 +42,18 @@ def test_the_extent_scales_with_the_robot():
     big = load_robot("five_bar")
     assert motion_extent(small, [small.pose()]) < motion_extent(big, [big.pose()])
     assert motion_extent(small, [small.pose()]) >= 0.05
+
+
+def test_a_pose_shown_alone_is_framed_whole(tmp_path):
+    from parallel_lqr.viewer import show_pose
+
+    robot = load_robot("five_bar")
+    q = robot.pose("upright")  # the load 2 m above the base, higher than at home
+    assert _farthest(robot, [q]) > _farthest(robot, [robot.pose()])
+    viewer = robot_viewer(robot)
+    try:
+        show_pose(viewer, robot, q)
+        distance = float(np.linalg.norm(viewer.camera_position))
+    finally:
+        viewer.close()
+    assert distance >= 0.99 * CAMERA_STAND_OFF * _farthest(robot, [q])

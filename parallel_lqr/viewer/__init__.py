@@ -35,6 +35,7 @@ own JavaScript bundle inlined: it opens from a file with no server and no networ
 from parallel_lqr.viewer.animation import (
     animate_states,
     robot_viewer,
+    show_pose,
     viewer_singularity,
     write_animation,
 )
@@ -50,6 +51,7 @@ __all__ = [
     "load_visual_model",
     "resample",
     "robot_viewer",
+    "show_pose",
     "viewer_singularity",
     "write_animation",
 ]

@@ -88,6 +88,15 @@ def viewer_singularity(robot: ParallelRobot, q: ArrayLike) -> float:
     return min(robot.singularity_measure(np.asarray(q, dtype=float)), 1e3)
 
 
+def show_pose(viewer: RobotViewer, robot: ParallelRobot, q: ArrayLike) -> None:
+    """Show the robot at configuration ``q``, coloured by its singularity measure, with
+    the camera standing back from it (and from the first pose, as for a motion)."""
+    q = np.asarray(q, dtype=float)
+    extent = motion_extent(robot, np.vstack([robot.pose()[None, :], q[None, :]]))
+    viewer.set_camera(framing_camera(extent))
+    viewer.display(q, viewer_singularity(robot, q))
+
+
 def animate_states(
     viewer: RobotViewer,
     robot: ParallelRobot,
