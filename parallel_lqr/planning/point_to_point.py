@@ -384,7 +384,8 @@ def _segment_knots(robot: ParallelRobot, segments: list[list[np.ndarray]], n_kno
 
 
 CROSSING_STEP = 0.5
-"""Largest distance [rad or m] a guess path goes past a singular pose before it turns back."""
+"""Smallest reach [rad or m] of a swing past a singular pose, where the guess path turns back
+(:func:`_turning_point`; the reach is otherwise twice the distance from the start)."""
 
 
 def _guess_segments(
@@ -401,7 +402,8 @@ def _guess_segments(
     locus ``n_cross`` times.  Otherwise the path swings through one singular
     pose qs, along the direction it arrives from (so it crosses the locus
     transversally, moving): q0 -> qs -> beyond, beyond -> qs -> before, ...,
-    -> qs -> q1, turning back at rest a bounded step on either side of qs.
+    -> qs -> q1, turning back at rest on either side of qs as deep in each mode
+    as the start (:func:`_turning_point`).
     qs is, in this order: ``singular``, a crossing of the straight path, the
     nearest singular configuration to the path's middle (same working mode),
     or the nearest of a global search.
@@ -443,14 +445,13 @@ def _guess_segments(
     if norm < 1e-9:  # starting on the locus: leave along the singular set's normal
         toward = _sign_gradient(robot, qs)
         norm = float(np.linalg.norm(toward))
-    step = toward * min(0.5 * norm, CROSSING_STEP) / max(norm, 1e-300)
-    sides = []
-    for direction in (1.0, -1.0):
-        try:
-            sides.append(robot.project_configuration(robot.integrate(qs, direction * step)))
-        except AssemblyError:
-            sides.append(q0 if direction < 0 else qs)
-    beyond, before = sides
+    unit = toward / max(norm, 1e-300)
+    depth = abs(robot.singularity_sign(q0))
+    reach = max(2.0 * norm, CROSSING_STEP)
+    beyond = _turning_point(robot, qs, unit, depth, reach, -np.sign(robot.singularity_sign(q0)))
+    before = _turning_point(robot, qs, -unit, depth, reach, np.sign(robot.singularity_sign(q0)))
+    beyond = qs if beyond is None else beyond
+    before = q0 if before is None else before
     segments, here = [], q0
     for k in range(n_cross):
         last = k == n_cross - 1
@@ -458,6 +459,38 @@ def _guess_segments(
         segments.append([here, qs, there])
         here = there
     return segments
+
+
+def _turning_point(
+    robot: ParallelRobot,
+    qs: np.ndarray,
+    direction: np.ndarray,
+    depth: float,
+    reach: float,
+    mode: float,
+) -> np.ndarray | None:
+    """Where a swing through ``qs`` along ``direction`` turns back at rest.
+
+    The first of eight points out to ``reach`` [rad or m] (projected onto the
+    closures) where |det Phi_r| is back to ``depth`` (the start's): as deep in
+    the mode as the swing started, so the motion has room to stop there
+    before the locus pulls it back (a swing turning close to the locus dithers
+    on it).  Only points with det Phi_r of the sign ``mode`` count; None when
+    the first is not one.
+    """
+    found = None
+    for t in np.linspace(reach / 8, reach, 8):
+        try:
+            q = robot.project_configuration(robot.integrate(qs, t * direction), max_iter=40)
+        except AssemblyError:
+            break
+        sign = robot.singularity_sign(q)
+        if np.sign(sign) != mode:
+            break
+        found = q
+        if abs(sign) >= depth:
+            break
+    return found
 
 
 def _path_crossings(robot: ParallelRobot, q0: np.ndarray, q1: np.ndarray, samples: int = 64):
