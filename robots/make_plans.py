@@ -26,11 +26,12 @@ PLANS: dict[str, list[str]] = {
     # ('parallel-lqr singularities four_bar' finds none), so this plan crosses nothing.
     "four_bar": ["--from", "home", "--to", "upright", "--duration", "1"],
     # The platform turns by -1.3 rad about its centre and crosses the locus once, at about
-    # -0.665 rad, where the three distal links point at the platform centre.
-    "rrr_3": ["--from", "home", "--to", "twisted", "--duration", "1", "--iterations", "30"],
+    # -0.665 rad, where the three distal links point at the platform centre. In 0.8 s: single
+    # shooting met the goal for 4 of 5 seeds and directions at 0.8 s, 1 of 4 at 1 and 1.5 s.
+    "rrr_3": ["--from", "home", "--to", "twisted", "--duration", "0.8"],
     # P falls from (0, 0.8) m through the line A1 A2 between the pivots to (0, -0.8) m: one
     # crossing, with the legs collinear.
-    "two_rpr": ["--from", "home", "--to", "below", "--duration", "1", "--iterations", "30"],
+    "two_rpr": ["--from", "home", "--to", "below", "--duration", "1"],
     # No forward singularity within the Delta's joint limits: with the motors anywhere in
     # +-pi/2 (a 9 x 9 x 9 grid, continued from home) every configuration assembles within
     # the limits and the singularity measure stays at or above 0.089 (at a corner of the

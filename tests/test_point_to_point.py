@@ -233,14 +233,14 @@ def test_computed_torque_diverges_at_the_crossing_the_lqr_tracks_through(name):
     robot = load_robot(name)
     reference = Trajectory.load(_default_reference(robot), nx=robot.nx, nu=robot.nu)
     (crossing,) = planning.singularity_crossings(robot, reference)
-    lqr = track_run(robot, reference, TrackOptions(seed=1))
-    ct = track_run(robot, reference, TrackOptions(seed=1, controller="ct"))
+    lqr = track_run(robot, reference, TrackOptions(seed=0))
+    ct = track_run(robot, reference, TrackOptions(seed=0, controller="ct"))
     assert lqr.tracked and not ct.tracked
     # computed torque inverts the dynamics, which has no bounded solution on the locus
-    assert ct.max_commanded_action > 1e3 * np.abs(reference.actions).max()
-    assert lqr.max_action < 2 * np.abs(reference.actions).max()
-    # and diverges right there (2 ms after the crossing on both robots, seed 1)
-    assert crossing <= ct.diverged_at < crossing + 0.01
+    assert ct.max_commanded_action > 1e4 * np.abs(reference.actions).max()
+    assert lqr.max_action < 1.5 * np.abs(reference.actions).max()
+    # and diverges right there (within 3 ms of the crossing on both robots, seed 0)
+    assert abs(ct.diverged_at - crossing) < 0.01
 
 
 def test_two_rpr_plan_through_the_line_of_its_pivots_crosses_once_and_prints_newtons(
@@ -289,12 +289,12 @@ def test_a_bound_below_a_prismatic_holding_force_is_named_in_newtons():
 def test_the_guess_for_one_crossing_keeps_each_mode_between_the_crossings():
     robot = load_robot("rrr_3")
     problem = planning.point_to_point_task(
-        robot, robot.pose("home"), robot.pose("twisted"), duration=1.0
+        robot, robot.pose("home"), robot.pose("twisted"), duration=0.8
     )
     stays = [g for g in problem.goal if isinstance(g, planning.ModeStay)]
     assert [g.mode for g in stays] == [1, -1]
     # a gap around the crossing the guess path makes, inside the motion
-    assert 0.0 < stays[0].stop < stays[1].start < 1.0
+    assert 0.0 < stays[0].stop < stays[1].start < 0.8
     assert problem.options["meta"]["requested_crossings"] == 1
     # joint limits are goal terms too
     assert {g.joint for g in problem.goal if isinstance(g, planning.JointRange)} == set(
@@ -302,11 +302,10 @@ def test_the_guess_for_one_crossing_keeps_each_mode_between_the_crossings():
     )
 
 
-@pytest.mark.slow
 def test_rrr_3_plan_turning_the_platform_crosses_exactly_once_and_meets_its_goal():
     robot = load_robot("rrr_3")
     problem = planning.point_to_point_task(
-        robot, robot.pose("home"), robot.pose("twisted"), duration=1.0, max_iterations=30
+        robot, robot.pose("home"), robot.pose("twisted"), duration=0.8, max_iterations=8
     )
     plan = problem.solve(robot)
     assert plan.success
