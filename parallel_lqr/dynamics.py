@@ -47,7 +47,8 @@ from parallel_lqr.robot import LOCAL, LWA
 if TYPE_CHECKING:
     from parallel_lqr.robot import ParallelRobot
 
-# bound once: the fused derivative calls them a dozen times per evaluation
+# bound once: g and the fused derivative call them in their inner loops
+constraintDynamics = pin.constraintDynamics
 getFrameJacobian = pin.getFrameJacobian
 computeRNEADerivatives = pin.computeRNEADerivatives
 computeForwardKinematicsDerivatives = pin.computeForwardKinematicsDerivatives
@@ -274,15 +275,23 @@ class ConstrainedDynamics:
         self._proximal = pin.ProximalSettings(1e-12, 1e-10, 20)
         self._max_iter = self._proximal.max_iter
         self._actuated = robot.actuated_v
-        act = robot.actuated_v
-        # a slice when the actuated joints are contiguous: cheaper than fancy indexing
-        contiguous_act = act.size and np.array_equal(act, np.arange(act[0], act[0] + act.size))
-        self._actuated_fast = slice(int(act[0]), int(act[0]) + act.size) if contiguous_act else act
+        self._cd_args = (
+            self.model,
+            self.data_pin,
+            self._pin_models_vec,
+            self._pin_datas_vec,
+            self._proximal,
+        )
+        self._actuated_fast = _as_slice(robot.actuated_v)  # writes S u into tau
         self._tau = np.zeros(n)  # S u is a selection: written in place, the rest stays 0
         self._u_shape = (robot.nu,)
         self._exact = baumgarte == (0.0, 0.0)
         self._n = n
         self._fused_setup()
+        if self._exact:
+            # g is the inner loop of every integrator: bound once to a closure whose
+            # common case (checked arrays, no wrenches) is a dozen Python operations
+            self.g = self._bound_g()  # type: ignore[method-assign]
 
     # --------------------------------------------------------------- forward
     def g(self, x: np.ndarray, u: np.ndarray, external: External = None) -> np.ndarray:
@@ -298,28 +307,60 @@ class ConstrainedDynamics:
             x = np.asarray(x, dtype=float)
         if type(u) is not np.ndarray or u.shape != self._u_shape or u.dtype != np.float64:
             u = self._check_u(u)
+        if external or not self._exact:
+            return self._g_general(x, u, external)
+        # the common case in as few Python operations as possible: g is the inner loop
         nq = self._nq
-        q, v = x[:nq], x[nq:]
+        v = x[nq:]
+        tau = self._tau
+        tau.put(self._actuated, u)
+        model, data, models, datas, settings = self._cd_args
+        a = constraintDynamics(model, data, x[:nq], v, tau, models, datas, settings)
+        # a NaN never meets the proximal tolerance, so this also catches non-finite results
+        if settings.iter >= self._max_iter:
+            return self.forward(x, u).xdot
+        return np.concatenate((v, a))
+
+    def _bound_g(self) -> Callable[..., np.ndarray]:
+        """:meth:`g` with its constants in closure cells (same arithmetic, same results)."""
+        general = ConstrainedDynamics.g.__get__(self)
+        nq, x_shape, u_shape = self._nq, self._x_shape, self._u_shape
+        tau, actuated, max_iter = self._tau, self._actuated_fast, self._max_iter
+        model, data, models, datas, settings = self._cd_args
+        ndarray, concatenate = np.ndarray, np.concatenate
+
+        def g(x: np.ndarray, u: np.ndarray, external: External = None) -> np.ndarray:
+            # any numeric u of the right shape is written into the float tau as it is
+            if (
+                external
+                or type(x) is not ndarray
+                or type(u) is not ndarray
+                or x.shape != x_shape
+                or u.shape != u_shape
+            ):
+                return general(x, u, external)
+            v = x[nq:]
+            tau[actuated] = u
+            a = constraintDynamics(model, data, x[:nq], v, tau, models, datas, settings)
+            if settings.iter >= max_iter:
+                return general(x, u, external)
+            return concatenate((v, a))
+
+        g.__doc__ = ConstrainedDynamics.g.__doc__
+        return g
+
+    def _g_general(self, x: np.ndarray, u: np.ndarray, external: External) -> np.ndarray:
+        """g with external wrenches or Baumgarte terms (checked x and u)."""
         if not self._exact:
             return self.forward(x, u, external).xdot
+        nq = self._nq
+        q, v = x[:nq], x[nq:]
         tau = self._tau
         tau[self._actuated] = u
-        if external:
-            model, data = self.model, self.data_pin
-            for fid, w in self._wrenches(external):
-                tau = tau + pin.computeFrameJacobian(model, data, q, fid, LWA).T @ w
-        settings = self._proximal
-        a = pin.constraintDynamics(
-            self.model,
-            self.data_pin,
-            q,
-            v,
-            tau,
-            self._pin_models_vec,
-            self._pin_datas_vec,
-            settings,
-        )
-        # a NaN never meets the proximal tolerance, so this also catches non-finite results
+        model, data, models, datas, settings = self._cd_args
+        for fid, w in self._wrenches(external):
+            tau = tau + pin.computeFrameJacobian(model, data, q, fid, LWA).T @ w
+        a = constraintDynamics(model, data, q, v, tau, models, datas, settings)
         if settings.iter >= self._max_iter:
             return self.forward(x, u, external).xdot
         return np.concatenate((v, a))
@@ -953,6 +994,19 @@ class ConstrainedDynamics:
                 f"({', '.join(self.robot.actuated_names)}), got shape {u.shape}"
             )
         return u
+
+
+def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """``indices`` as an equivalent slice when they are evenly spaced (cheaper to
+    index with than an index array), else as they are."""
+    if indices.size == 0:
+        return indices
+    if indices.size == 1:
+        return slice(int(indices[0]), int(indices[0]) + 1)
+    steps = np.diff(indices)
+    if steps[0] > 0 and np.all(steps == steps[0]):
+        return slice(int(indices[0]), int(indices[-1]) + 1, int(steps[0]))
+    return indices
 
 
 def _solve_symmetric(kkt: np.ndarray, rhs: np.ndarray) -> np.ndarray:

@@ -25,10 +25,6 @@ Derivative = Callable[[float, State], np.ndarray]
 Retraction = Callable[[State, np.ndarray], State]
 
 
-def _add(x: np.ndarray, dx: np.ndarray) -> np.ndarray:
-    return x + dx
-
-
 def rk4_step(f: Derivative, t: float, x: State, h: float, add: Retraction | None = None) -> State:
     """One RK4 step of ``x_dot = f(t, x)`` from ``(t, x)`` with step ``h`` [s].
 
@@ -50,7 +46,12 @@ def rk4_step(f: Derivative, t: float, x: State, h: float, add: Retraction | None
     -------
     The state at ``t + h``.
     """
-    add = add or _add
+    if add is None:  # a vector state: the same arithmetic without a call per stage
+        k1 = f(t, x)
+        k2 = f(t + 0.5 * h, x + (0.5 * h) * k1)
+        k3 = f(t + 0.5 * h, x + (0.5 * h) * k2)
+        k4 = f(t + h, x + h * k3)
+        return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     k1 = f(t, x)
     k2 = f(t + 0.5 * h, add(x, (0.5 * h) * k1))
     k3 = f(t + 0.5 * h, add(x, (0.5 * h) * k2))

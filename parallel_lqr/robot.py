@@ -191,6 +191,8 @@ class ParallelRobot:
         self._from_zero: KinematicsSolution | AssemblyError | None = None
         self.rows, self.constraint_rank = self._select_rows()
         self._state_rows = np.concatenate([self.rows, self.n_constraints + self.rows])
+        # (frame a, frame b, first row, size) per closure, for the per-step drift check
+        self._closure_frames = [(c.frame_a, c.frame_b, c.rows[0], c.size) for c in self.closures]
         self._split_at, self._x_shape = self.model.nq, (self.model.nq + self.model.nv,)
         if self.nv - self.constraint_rank <= 0:
             raise RobotDescriptionError(
@@ -434,14 +436,13 @@ class ParallelRobot:
         pin.forwardKinematics(model, data, q, v)
         nc = self.n_constraints
         full = np.empty(2 * nc)
-        for c in self.closures:
-            fa, fb, r = c.frame_a, c.frame_b, c.rows[0]
+        for fa, fb, r, size in self._closure_frames:
             ma = pin.updateFramePlacement(model, data, fa)
             mb = pin.updateFramePlacement(model, data, fb)
             va = pin.getFrameVelocity(model, data, fa, LWA)
             vb = pin.getFrameVelocity(model, data, fb, LWA)
             full[r : r + 3] = ma.translation - mb.translation
-            if c.size == 6:
+            if size == 6:
                 # world axes, as in _residual_full
                 full[r + 3 : r + 6] = -ma.rotation @ pin.log3(ma.rotation.T @ mb.rotation)
                 full[nc + r : nc + r + 6] = (va - vb).vector

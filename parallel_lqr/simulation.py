@@ -401,12 +401,13 @@ def simulate(
             "shorten the run or lower the rate"
         )
     rng = np.random.default_rng(options.seed)
+    residual_limit, speed_limit = options.residual_limit, options.speed_limit
     ee = model.end_effector
     nq, nv, nu = model.nq, model.nv, model.nu
     # noise moves along the manifold: Pinocchio's integrate for ball joints
     add = model.state_integrate if nq != nv else None
 
-    times = np.empty(n_steps + 1)
+    times = np.arange(n_steps + 1) * dt  # k * dt, as the loop's t
     states = np.empty((n_steps + 1, model.nx))
     actions = np.zeros((n_steps + 1, nu))
     commanded = np.zeros((n_steps + 1, nu))
@@ -464,13 +465,15 @@ def simulate(
     try:
         for k in range(n_steps + 1):
             t = k * dt
-            times[k] = t
             states[k] = x
             filled = k + 1
             if lim_idx.size:
                 q_lim = x[lim_idx]
-                out = ((q_lim < lim_lo) | (q_lim > lim_hi)) & ~lim_seen
-                if out.any():
+                # two comparisons on the common path, where every joint is within its limits
+                out = None
+                if (q_lim < lim_lo).any() or (q_lim > lim_hi).any():
+                    out = ((q_lim < lim_lo) | (q_lim > lim_hi)) & ~lim_seen
+                if out is not None and out.any():
                     for i in np.flatnonzero(out):
                         events.append(
                             {
@@ -538,13 +541,13 @@ def simulate(
             acted = k
             try:
                 x = plant.step(u, external, dt)
-                residuals[k + 1] = plant.residual(x)
+                drift = residuals[k + 1] = plant.residual(x)
                 if not math.isfinite(x @ x):
                     raise FloatingPointError("non-finite state")
-                if residuals[k + 1] > options.residual_limit:
-                    raise FloatingPointError(f"constraint drift {residuals[k + 1]:.3g} in one step")
-                if np.abs(x[nq:]).max() > options.speed_limit:
-                    raise FloatingPointError(f"joint speed above {options.speed_limit:g} rad/s")
+                if drift > residual_limit:
+                    raise FloatingPointError(f"constraint drift {drift:.3g} in one step")
+                if np.abs(x[nq:]).max() > speed_limit:
+                    raise FloatingPointError(f"joint speed above {speed_limit:g} rad/s")
                 x = plant.project(x)
             except (FloatingPointError, AssemblyError, np.linalg.LinAlgError) as exc:
                 diverged_at = t + dt
