@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
+from scipy.linalg.lapack import dgesv as _gesv
 
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import ControllerError, NotStabilizableError, RobotDescriptionError
@@ -993,13 +994,15 @@ def riccati_backward(
     ham[:, d:, :d] = -0.5 * (q_all[:-1] + q_all[1:])
     ham[:, d:, d:] = -np.swapaxes(a, 1, 2)
     phi = scipy.linalg.expm(-np.diff(times)[:, None, None] * ham)
-    p11, p12 = phi[:, :d, :d], phi[:, :d, d:]
-    p21, p22 = phi[:, d:, :d], phi[:, d:, d:]
+    # [X; Y] = Phi [I; S] in one product per interval: (Phi_11 | Phi_21) + (Phi_12 | Phi_22) S
+    left, right = phi[:, :, :d], phi[:, :, d:]
     for k in range(n_knots - 2, -1, -1):
-        x = p11[k] + p12[k] @ s
-        y = p21[k] + p22[k] @ s
-        s = np.linalg.solve(x.T, y.T).T
-        s_all[k] = s = 0.5 * (s + s.T)
+        xy = left[k] + right[k] @ s
+        # S = Y X^-1, i.e. X^T S^T = Y^T, by LAPACK's gesv without numpy's gufunc overhead
+        _, _, s_t, info = _gesv(xy[:d].T, xy[d:].T)
+        if info != 0:  # singular or not finite: numpy's solve, which says so as before
+            s_t = np.linalg.solve(xy[:d].T, xy[d:].T)
+        s_all[k] = s = 0.5 * (s_t + s_t.T)
     finite = np.isfinite(s_all).all(axis=(1, 2))
     if not finite.all():
         k = int(np.flatnonzero(~finite)[-1])  # the first one met going backwards
