@@ -191,6 +191,9 @@ class ParallelRobot:
         self._from_zero: KinematicsSolution | AssemblyError | None = None
         self.rows, self.constraint_rank = self._select_rows()
         self._state_rows = np.concatenate([self.rows, self.n_constraints + self.rows])
+        self._points_only = all(c.size == 3 for c in self.closures)
+        self._frame_parents = self._closure_frame_parents()
+        self._zero_v = np.zeros(self.model.nv)
         # (frame a, frame b, first row, size) per closure, for the per-step drift check
         self._closure_frames = [(c.frame_a, c.frame_b, c.rows[0], c.size) for c in self.closures]
         self._split_at, self._x_shape = self.model.nq, (self.model.nq + self.model.nv,)
@@ -453,14 +456,17 @@ class ParallelRobot:
     def state_constraint_jacobian(self, x: np.ndarray) -> np.ndarray:
         """F_x = [[Phi_q, 0], [d(J v)/dq, J]], Eq. (10), (2 rank x 2 nv)."""
         q, v = self.split(x)
-        pin.computeForwardKinematicsDerivatives(self.model, self.data, q, v, np.zeros(self.nv))
-        pin.computeJointJacobians(self.model, self.data, q)
+        # the kinematics derivatives fill the joint Jacobians too (the same numbers as
+        # computeJointJacobians): the synthesis calls this at every knot
+        pin.computeForwardKinematicsDerivatives(self.model, self.data, q, v, self._zero_v)
         pin.updateFramePlacements(self.model, self.data)
         r, n = self.constraint_rank, self.nv
         fx = np.zeros((2 * r, 2 * n))
-        fx[:r, :n] = self._phi_q_full()[self.rows]
+        jac = self._velocity_jacobian_full()[self.rows]
+        fx[r:, n:] = jac
+        # point closures only: Phi_q is J, row for row (the same subtraction)
+        fx[:r, :n] = jac if self._points_only else self._phi_q_full()[self.rows]
         fx[r:, :n] = self._velocity_derivative_full()[self.rows]
-        fx[r:, n:] = self._velocity_jacobian_full()[self.rows]
         return fx
 
     def _velocity_derivative_full(self) -> np.ndarray:
@@ -479,10 +485,8 @@ class ParallelRobot:
         return out
 
     def _frame_velocity_dq(self, fid: int, size: int) -> np.ndarray:
-        frame = self.model.frames[fid]
-        lin = pin.getPointVelocityDerivatives(
-            self.model, self.data, frame.parentJoint, frame.placement, LWA
-        )[0]
+        joint, placement = self._frame_parents[fid]
+        lin = pin.getPointVelocityDerivatives(self.model, self.data, joint, placement, LWA)[0]
         if size == 3:
             return lin
         dv_local = pin.getFrameVelocityDerivatives(self.model, self.data, fid, LOCAL)[0]
@@ -869,7 +873,17 @@ class ParallelRobot:
             )
         other.data = model.createData()
         other._poses = dict(self._poses)
+        other._frame_parents = other._closure_frame_parents()  # the scaled placements
         return other
+
+    def _closure_frame_parents(self) -> dict[int, tuple[int, pin.SE3]]:
+        """(parent joint, placement in it) of every closure frame."""
+        frames = self.model.frames
+        return {
+            fid: (frames[fid].parentJoint, frames[fid].placement.copy())
+            for c in self.closures
+            for fid in (c.frame_a, c.frame_b)
+        }
 
     # ---------------------------------------------------------------- frames
     def frame_id(self, name: str) -> int:
