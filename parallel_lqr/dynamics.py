@@ -379,23 +379,46 @@ class ConstrainedDynamics:
         u = self._check_u(u)
         if external or not self._exact:
             return lambda _t, x: self.g(x, u, external)
+        f, hold = self.held_field()
+        hold(u)
+        return f
+
+    def held_field(
+        self,
+    ) -> tuple[Callable[[float, np.ndarray], np.ndarray], Callable[[np.ndarray], None]]:
+        """A field ``f(t, x) = g(x, u)`` whose held action is set in place.
+
+        Returns ``(f, hold)``: ``hold(u)`` sets the action of the following calls
+        of ``f``.  What a plant keeps for a whole run instead of making one
+        :meth:`field` per control period; the same calls and results as
+        :meth:`field` (exact vector field, no wrenches: use :meth:`field` for those).
+        """
+        if not self._exact:
+            raise DynamicsError(
+                "held_field is the exact vector field: use field with Baumgarte terms"
+            )
         tau = np.zeros(self.model.nv)
-        tau[self._actuated] = u
+        held = [np.zeros(self.robot.nu)]
         nq, shape, g = self._nq, self._x_shape, self.g
-        model, data = self.model, self.data_pin
-        models, datas, settings = self._pin_models_vec, self._pin_datas_vec, self._proximal
-        max_iter, solve = self._max_iter, pin.constraintDynamics
+        actuated, check = self._actuated_fast, self._check_u
+        model, data, models, datas, settings = self._cd_args
+        max_iter, solve, concatenate = self._max_iter, constraintDynamics, np.concatenate
+
+        def hold(u: np.ndarray) -> None:
+            u = check(u)
+            tau[actuated] = u
+            held[0] = u
 
         def f(_t: float, x: np.ndarray) -> np.ndarray:
             if type(x) is not np.ndarray or x.shape != shape:
-                return g(x, u)
+                return g(x, held[0])
             v = x[nq:]
             a = solve(model, data, x[:nq], v, tau, models, datas, settings)
             if settings.iter >= max_iter:
-                return g(x, u)
-            return np.concatenate((v, a))
+                return g(x, held[0])
+            return concatenate((v, a))
 
-        return f
+        return f, hold
 
     def forward(self, x: np.ndarray, u: np.ndarray, external: External = None) -> ForwardDynamics:
         """Solve the KKT system at (x, u); also returns the constraint forces."""

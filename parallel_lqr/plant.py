@@ -108,6 +108,8 @@ class PinocchioPlant:
         self._add = robot.state_integrate if robot.nq != robot.nv else None
         self._x = np.zeros(robot.nx)
         self._checked: tuple[np.ndarray | None, float] = (None, 0.0)
+        # one field for the whole run, its action set at each period (no wrenches)
+        self._held = self._dyn.held_field()
 
     @property
     def settings(self) -> dict[str, Any]:
@@ -132,7 +134,11 @@ class PinocchioPlant:
     def integrate(self, x: np.ndarray, u: np.ndarray, external: External, h: float) -> np.ndarray:
         """One RK4 step of g from ``x`` (no projection, no state kept), through the
         robot's retraction when nq != nv (ball joints)."""
-        return rk4_step(self._dyn.field(u, external), 0.0, x, h, self._add)
+        if external:
+            return rk4_step(self._dyn.field(u, external), 0.0, x, h, self._add)
+        f, hold = self._held
+        hold(u)
+        return rk4_step(f, 0.0, x, h, self._add)
 
     def residual(self, x: np.ndarray) -> float:
         drift = self.robot.state_constraint(x)

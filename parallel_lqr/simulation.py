@@ -390,6 +390,10 @@ def simulate(
     lim_idx = np.array(
         [model.model.joints[model.model.getJointId(n)].idx_q for n in lim_names], dtype=int
     )
+    # a view of x when the limited coordinates are evenly spaced (most robots: all of q)
+    steps = np.diff(lim_idx)
+    even = lim_idx.size > 1 and steps[0] > 0 and bool(np.all(steps == steps[0]))
+    lim_at = slice(int(lim_idx[0]), int(lim_idx[-1]) + 1, int(steps[0])) if even else lim_idx
     lim_lo = np.array([ranges[n][0] for n in lim_names])
     lim_hi = np.array([ranges[n][1] for n in lim_names])
     lim_seen = np.zeros(len(lim_names), dtype=bool)
@@ -402,6 +406,7 @@ def simulate(
         )
     rng = np.random.default_rng(options.seed)
     residual_limit, speed_limit = options.residual_limit, options.speed_limit
+    speed_limit_sq = speed_limit * speed_limit
     ee = model.end_effector
     nq, nv, nu = model.nq, model.nv, model.nu
     # noise moves along the manifold: Pinocchio's integrate for ball joints
@@ -468,7 +473,7 @@ def simulate(
             states[k] = x
             filled = k + 1
             if lim_idx.size:
-                q_lim = x[lim_idx]
+                q_lim = x[lim_at]
                 # two comparisons on the common path, where every joint is within its limits
                 out = None
                 if (q_lim < lim_lo).any() or (q_lim > lim_hi).any():
@@ -546,7 +551,9 @@ def simulate(
                     raise FloatingPointError("non-finite state")
                 if drift > residual_limit:
                     raise FloatingPointError(f"constraint drift {drift:.3g} in one step")
-                if np.abs(x[nq:]).max() > speed_limit:
+                # max |v| <= |v|: the norm first, the max only near the limit
+                v_new = x[nq:]
+                if v_new @ v_new >= speed_limit_sq and np.abs(v_new).max() > speed_limit:
                     raise FloatingPointError(f"joint speed above {speed_limit:g} rad/s")
                 x = plant.project(x)
             except (FloatingPointError, AssemblyError, np.linalg.LinAlgError) as exc:
