@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dgesv as _gesv
 from scipy.linalg.lapack import dsysv as _sysv
 
 from parallel_lqr.errors import DynamicsError, EquilibriumError
@@ -583,11 +584,10 @@ class ConstrainedDynamics:
         self._closure_plan = plan
         self._closure_joints = touched
         self._external_joints: set[int] = set()  # joints loaded by external wrenches last call
-        self._kkt_lower = np.zeros((n + r, n + r))  # lower triangle and diagonal used
+        self._kkt_full = np.zeros((n + r, n + r))
         # the constant parts of the derivative solve's right-hand side: S for u, 0 below
         self._rhs = np.zeros((n + r, 2 * n + nu))
         self._rhs[:n, 2 * n :] = robot.S
-        self._out_shape = (2 * n, 2 * n + nu)
         self._out_top = np.hstack([np.zeros((n, n)), np.eye(n), np.zeros((n, nu))])
 
     def _derivatives_fused(
@@ -624,7 +624,7 @@ class ConstrainedDynamics:
         if settings.iter >= self._max_iter:
             return None
         lam_all = dp.lambda_c  # each closure's force in its frame-a axes, all rows
-        kkt, rhs, omf = self._kkt_lower, self._rhs, dp.oMf
+        kkt, rhs, omf = self._kkt_full, self._rhs, dp.oMf
         top = None  # J_b^T [f_b]x (J_w,a - J_w,b), summed over the closures
         for closure in self._closure_plan:
             fa, fb, size, rows, view_a, view_b, first_a, first_b, dual_a, ndual_b, src, dst = (
@@ -633,9 +633,10 @@ class ConstrainedDynamics:
             jac_a = getFrameJacobian(model, dp, fa, LWA)
             jac_b = getFrameJacobian(model, dp, fb, LWA)
             if type(dst) is slice:
-                np.subtract(jac_a[src], jac_b[src], out=kkt[dst, :n])
+                jac = np.subtract(jac_a[src], jac_b[src], out=kkt[dst, :n])
             else:
-                kkt[dst, :n] = jac_a[src] - jac_b[src]
+                jac = kkt[dst, :n] = jac_a[src] - jac_b[src]
+            kkt[:n, dst] = jac.T  # the full matrix: LU (gesv) is cheaper here than sysv
             lam = lam_all[rows]
             if first_a:
                 np.matmul(dual_a, lam, out=view_a)
@@ -695,14 +696,11 @@ class ConstrainedDynamics:
             else:
                 rhs[dst, :n] = dq_b[src] - dq_a[src]
                 rhs[dst, n : 2 * n] = dv_b[src] - dv_a[src]
-        _, _, sol, info = _sysv(kkt, rhs, lower=1)
-        if info != 0:
-            full = np.tril(kkt) + np.tril(kkt, -1).T
-            sol = np.linalg.lstsq(full, rhs, rcond=None)[0]
+        _, _, sol, info = _gesv(kkt, rhs)
+        if info != 0:  # singular (F_x rank loss): least squares, as the KKT path does
+            sol = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
         # g_x and g_u side by side in one fresh array: [0, I, 0] above, the solve below
-        out = np.empty(self._out_shape)
-        out[:n] = self._out_top
-        out[n:] = sol[:n]
+        out = np.concatenate((self._out_top, sol[:n]))
         return Linearization(np.concatenate((v, a)), out[:, : 2 * n], out[:, 2 * n :])
 
     def _derivatives_kkt(
