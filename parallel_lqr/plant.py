@@ -15,7 +15,6 @@ g (Eq. 6), then a projection back onto the state manifold.
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -141,8 +140,7 @@ class PinocchioPlant:
         return rk4_step(f, 0.0, x, h, self._add)
 
     def residual(self, x: np.ndarray) -> float:
-        drift = self.robot.state_constraint(x)
-        value = math.sqrt(drift @ drift)  # np.linalg.norm's own formula, without its overhead
+        value = self.robot.drift(x)
         self._checked = (x, value)
         return value
 

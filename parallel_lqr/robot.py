@@ -35,6 +35,7 @@ vector dx is ``state_integrate(x, eps * dx)``.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from functools import cached_property
@@ -194,6 +195,14 @@ class ParallelRobot:
         self._points_only = all(c.size == 3 for c in self.closures)
         self._frame_parents = self._closure_frame_parents()
         self._zero_v = np.zeros(self.model.nv)
+        # the selected rows of each point closure, for drift (a slice when contiguous)
+        selected = set(self.rows.tolist())
+        self._drift_rows = []
+        for c in self.closures:
+            local = [i for i in range(c.size) if c.rows[0] + i in selected]
+            contiguous = bool(local) and local == list(range(local[0], local[-1] + 1))
+            at = slice(local[0], local[-1] + 1) if contiguous else np.array(local, dtype=int)
+            self._drift_rows.append((c.frame_a, c.frame_b, at))
         # (frame a, frame b, first row, size) per closure, for the per-step drift check
         self._closure_frames = [(c.frame_a, c.frame_b, c.rows[0], c.size) for c in self.closures]
         self._split_at, self._x_shape = self.model.nq, (self.model.nq + self.model.nv,)
@@ -425,6 +434,27 @@ class ParallelRobot:
             jb = pin.getFrameJacobian(self.model, self.data, c.frame_b, LWA)
             out[c.rows[0] : c.rows[0] + c.size] = (ja - jb)[: c.size]
         return out
+
+    def drift(self, x: np.ndarray) -> float:
+        """||F(x)||, the norm of :meth:`state_constraint` (equal to rounding): the
+        per-step drift check of a simulation, without forming F for point closures."""
+        if not self._points_only or x.shape != self._x_shape or type(x) is not np.ndarray:
+            drift = self.state_constraint(x)
+            return math.sqrt(drift @ drift)
+        model, data, nq = self.model, self.data, self._split_at
+        pin.forwardKinematics(model, data, x[:nq], x[nq:])
+        total = 0.0
+        for fa, fb, rows in self._drift_rows:
+            p = (
+                pin.updateFramePlacement(model, data, fa).translation
+                - pin.updateFramePlacement(model, data, fb).translation
+            )[rows]
+            w = (
+                pin.getFrameVelocity(model, data, fa, LWA).linear
+                - pin.getFrameVelocity(model, data, fb, LWA).linear
+            )[rows]
+            total += p @ p + w @ w
+        return math.sqrt(total)
 
     def state_constraint(self, x: np.ndarray) -> np.ndarray:
         """F(x) = (Phi(q), J(q) v), Eq. (3).

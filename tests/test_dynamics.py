@@ -196,3 +196,21 @@ def test_the_held_field_equals_g_bit_for_bit(five_bar):
         assert np.array_equal(field(0.0, x), dyn.g(x, u))
     push = {five_bar.end_effector: np.array([1.0, 2.0, 0.0])}
     assert np.array_equal(dyn.field(u, push)(0.0, x), dyn.g(x, u, push))
+
+
+def test_a_held_field_takes_each_new_action_bit_for_bit(five_bar, ball_five_bar):
+    for robot in (five_bar, ball_five_bar):
+        dyn = dynamics_of(robot)
+        rng = np.random.default_rng(9)
+        f, hold = dyn.held_field()
+        for _ in range(3):
+            u = rng.standard_normal(robot.nu)
+            hold(u)
+            x = random_state(robot, rng, 0.1)
+            assert np.array_equal(f(0.0, x), dyn.g(x, u))
+
+
+def test_a_held_field_refuses_a_badly_shaped_action(five_bar):
+    _, hold = dynamics_of(five_bar).held_field()
+    with pytest.raises(DynamicsError, match="expected an action of 2 values"):
+        hold(np.zeros(3))

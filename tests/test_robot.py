@@ -190,3 +190,15 @@ def test_a_link_with_zero_mass_written_out_loads_as_massless(tmp_path):
     robot = load_robot(tmp_path / "five_bar" / "five_bar.yaml")
     frame = robot.model.frames[robot.model.getFrameId("end_effector")]
     assert robot.model.inertias[frame.parentJoint].mass == pytest.approx(0.5)  # the load is gone
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_drift_is_the_norm_of_the_state_constraint(five_bar, spatial_robot, ball_five_bar, seed):
+    rng = np.random.default_rng(300 + seed)
+    for robot in (five_bar, spatial_robot, ball_five_bar):
+        # off the manifold along a random tangent vector (quaternions stay unit)
+        x = robot.state_integrate(
+            random_state(robot, rng, 0.1), 1e-3 * rng.standard_normal(robot.ndx)
+        )
+        f = robot.state_constraint(x)
+        assert robot.drift(x) == pytest.approx(float(np.sqrt(f @ f)), rel=1e-14, abs=1e-300)
