@@ -274,7 +274,7 @@ def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]
             "rk4_step (4 g)": lambda: plant.integrate(x0, u, {}, h),
             "g": lambda: dyn.g(x0, u),
             "project_state": lambda: robot.project_state(x1),
-            "drift_check": lambda: np.linalg.norm(robot.state_constraint(x1)),
+            "drift_check": lambda: plant.residual(x1),  # what the loop calls: ||F(x)||
             "controller": lambda: controller(x0, 0.0),
         },
         settings,
