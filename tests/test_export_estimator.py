@@ -398,3 +398,31 @@ def test_the_timing_loop_runs_the_compiled_filter(fixed_export):
     assert mean.shape == best.shape == (2,) and (best > 0).all() and (mean >= best).all()
     with pytest.raises(ExportError, match="timing samples"):
         time_c_estimator(export.header.parent, np.zeros(2), np.zeros((2, 5)), np.zeros((2, 2)))
+
+
+SHIPPED = sorted((ROOT / "robots").glob("*/*.yaml"))
+SHIPPED = [p for p in SHIPPED if p.stem == p.parent.name] + [
+    ROOT / "robots" / "five_bar" / "gepetto" / "robot.yaml"
+]
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.parent.name + "/" + p.stem for p in SHIPPED])
+def test_estimator_export_works_for_every_shipped_robot(path, tmp_path):
+    # one encoder (four-bar, double pendulum) to five (Cassie's leg): the C filter
+    # equals its Python reference bit for bit on each robot's default sensors
+    robot = load_robot(path)
+    pose = "upright" if "upright" in robot.pose_names else robot.default_pose_name()
+    export = export_estimator_c(
+        SteadyStateKalman(robot, holding_equilibrium(robot, pose)), tmp_path
+    )
+    tab = export.estimator
+    compiled = load_compiled_estimator(tmp_path)
+    rng = np.random.default_rng(5)
+    n = 300
+    times = np.arange(n) / tab.rate
+    ys = tab.readings[0] + 1e-3 * rng.standard_normal((n, tab.ny))
+    us = tab.actions[0] + rng.standard_normal((n, tab.nu))
+    a, b, za, zb, codes = _run_both(tab, compiled, times, ys, us, tab.states[0], 0.0)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(za, zb)
+    assert all(c == (OK, OK) for c in codes)
