@@ -41,7 +41,7 @@ import pinocchio as pin
 from scipy.linalg.lapack import dgesv as _gesv
 from scipy.linalg.lapack import dsysv as _sysv
 
-from parallel_lqr.errors import DynamicsError, EquilibriumError
+from parallel_lqr.errors import DynamicsError, EquilibriumError, ParallelLQRError
 from parallel_lqr.linalg import numerical_rank
 from parallel_lqr.robot import LOCAL, LWA
 
@@ -517,8 +517,10 @@ class ConstrainedDynamics:
 
         Without Baumgarte terms this is the fused evaluation of
         :meth:`_derivatives_fused` (about ten Pinocchio calls); the KKT
-        assembly of :meth:`_derivatives_kkt` is used with Baumgarte terms or
-        when Pinocchio's proximal iterations do not converge.
+        assembly of :meth:`_derivatives_kkt` is used with Baumgarte terms, for
+        robots where Pinocchio's accelerations are not those of the KKT solve
+        to 1e-13 (see :meth:`_pinocchio_is_exact`) and when its proximal
+        iterations do not converge.
         """
         if type(x) is not np.ndarray or x.shape != self._x_shape:
             self.robot.split(x)  # raises the shape error
@@ -526,7 +528,7 @@ class ConstrainedDynamics:
         q, v = x[: self._nq], x[self._nq :]
         if type(u) is not np.ndarray or u.shape != self._u_shape or u.dtype != np.float64:
             u = self._check_u(u)
-        if self._exact:
+        if self._fused:
             lin = self._derivatives_fused(q, v, u, external)
             if lin is not None:
                 return lin
@@ -582,6 +584,7 @@ class ConstrainedDynamics:
                 )
             )
         self._closure_plan = plan
+        self._fused = self._exact and self._pinocchio_is_exact()
         self._closure_joints = touched
         self._external_joints: set[int] = set()  # joints loaded by external wrenches last call
         self._kkt_full = np.zeros((n + r, n + r))
@@ -589,6 +592,32 @@ class ConstrainedDynamics:
         self._rhs = np.zeros((n + r, 2 * n + nu))
         self._rhs[:n, 2 * n :] = robot.S
         self._out_top = np.hstack([np.zeros((n, n)), np.eye(n), np.zeros((n, nu))])
+
+    def _pinocchio_is_exact(self) -> bool:
+        """True when ``constraintDynamics`` gives the KKT solve's accelerations to
+        1e-13 relative at the robot's pose, falling from rest without action.
+
+        That holds on the shipped robots (1e-14 on the five-bar).  Where the
+        closure problem is ill-conditioned (a body spinning between coaxial
+        hinges), the accelerations of the proximal solve on every row differ by
+        1e-11 relative, which the derivatives would inherit (and a double zero
+        eigenvalue would split by its square root): those robots keep the KKT
+        assembly, whose accelerations use the independent rows only.
+        """
+        robot = self.robot
+        try:
+            q = robot.project_configuration(robot.pose())
+        except ParallelLQRError:
+            return False
+        x, u = np.concatenate([q, np.zeros(robot.nv)]), np.zeros(robot.nu)
+        tau = np.zeros(self.model.nv)
+        model, data, models, datas, settings = self._cd_args
+        a_pin = pin.constraintDynamics(model, data, q, x[robot.nq :], tau, models, datas, settings)
+        if settings.iter >= self._max_iter:
+            return False
+        a_kkt = self.forward(x, u).a
+        scale = max(1.0, float(np.abs(a_kkt).max()))
+        return bool(np.abs(a_pin - a_kkt).max() <= 1e-13 * scale)
 
     def _derivatives_fused(
         self, q: np.ndarray, v: np.ndarray, u: np.ndarray, external: External
