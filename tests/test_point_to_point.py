@@ -335,6 +335,17 @@ def test_the_delta_has_no_forward_singularity_within_its_joint_limits():
             assert lo - 1e-9 <= q[idx] <= hi + 1e-9, name
         smallest = min(smallest, robot.singularity_measure(q))
     assert 0.08 < smallest < robot.singularity_measure(home)
+    # and every singular pose the search finds leaves some joint limit
+    from parallel_lqr.singularities import find_singular_poses
+
+    search = find_singular_poses(robot, samples=16, seed=0, max_poses=8)
+    assert search.poses
+    for pose in search.poses:
+        q = pose.configuration
+        assert any(
+            not lo - 1e-6 <= q[robot.model.joints[robot.model.getJointId(n)].idx_q] <= hi + 1e-6
+            for n, (lo, hi) in limits.items()
+        ), pose.name
     with pytest.raises(PlanningError, match="no crossing possible|crossing"):
         planning.point_to_point_task(
             robot, home, end_effector=(0.05, 0.03, -0.45), duration=1.0, crossings=1
