@@ -24,7 +24,7 @@ locus with up to 19 crossings.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -340,7 +340,20 @@ def point_to_point_task(
                 },
             )
         )
-    goal: list = _mode_terms(robot, times, path, n_cross, s0, s1) + limits + final
+    if stages:
+        # the stages' own windows, in the whole motion's time and modes, so that chained
+        # stages that each meet their goal meet this one too
+        modes: list = []
+        for m, stage in enumerate(stages):
+            t0, sign = edges[m] * spacing, (-1) ** m
+            modes += [
+                replace(term, mode=term.mode * sign, start=term.start + t0, stop=term.stop + t0)
+                for term in stage.goal
+                if isinstance(term, ModeStay)
+            ]
+    else:
+        modes = _mode_terms(robot, times, path, n_cross, s0, s1)
+    goal: list = modes + limits + final
     return ShootingProblem(
         name="point_to_point",
         x_start=robot.state(q0),
