@@ -316,13 +316,37 @@ def test_law_and_estimator_headers_go_into_one_program(five_bar, kalman, tmp_pat
 
 
 # ------------------------------------------------------------- refusals
-def test_a_lie_group_robot_is_refused_with_its_joints_named():
-    from parallel_lqr.export.estimator import _check_vector
-    from parallel_lqr.export.law import joint_segments
+def test_on_a_ball_joint_robot_the_c_filter_equals_python_and_its_group_ops_pinocchio(tmp_path):
+    # the RSSR linkage (a ball joint, nq 6, nv 5) on its crank's encoder: x ⊖ x_ref and
+    # x_ref ⊕ U e on the quaternion, in C and in the Python reference, bit for bit;
+    # both equal Pinocchio's difference and integrate to 1e-12
+    import pinocchio as pin
 
-    robot = load_robot(ROOT / "robots" / "five_bar" / "five_bar_ball.yaml")
-    with pytest.raises(ExportError, match="revolute and prismatic joints only; five_bar_ball"):
-        _check_vector(robot, joint_segments(robot.model))
+    from parallel_lqr.export.estimator import _difference, _integrate
+
+    robot = load_robot(ROOT / "tests" / "data" / "rssr" / "rssr_coupled.yaml")
+    eq = holding_equilibrium(robot, "rest")
+    export = export_estimator_c(SteadyStateKalman(robot, eq, sensors="actuated"), tmp_path)
+    tab = export.estimator
+    assert robot.nq != robot.nv and "#define PLQR_EST_NDX 10" in export.header.read_text()
+    compiled = load_compiled_estimator(tmp_path)
+    rng = np.random.default_rng(6)
+    n = 500
+    ys = tab.readings[0] + 1e-2 * rng.standard_normal((n, tab.ny))
+    us = tab.actions[0] + rng.standard_normal((n, tab.nu))
+    x0 = robot.state_integrate(eq.x, 0.05 * rng.standard_normal(robot.ndx))
+    a, b, za, zb, _ = _run_both(tab, compiled, np.arange(n) / tab.rate, ys, us, x0, 0.0)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(za, zb)
+    assert np.abs(za).max() > 1e-3  # the filter moved: the group operations were exercised
+    for _ in range(200):
+        x = robot.state_integrate(eq.x, rng.standard_normal(robot.ndx))
+        dx = _difference(tab, x, eq.x)
+        np.testing.assert_allclose(dx, robot.state_difference(eq.x, x), rtol=0, atol=1e-12)
+        q = _integrate(tab, eq.x, dx)[: robot.nq]
+        np.testing.assert_allclose(
+            q, pin.integrate(robot.model, eq.x[: robot.nq], dx[: robot.nv]), rtol=0, atol=1e-12
+        )
 
 
 def test_other_estimators_are_refused(five_bar):

@@ -190,6 +190,51 @@ static void {p}_quaternion_interpolate(const double *a, const double *b, double 
 """
 
 
+_QUAT_INTEGRATE = """
+/* Pinocchio's SO(3) integration on unit quaternions stored (x, y, z, w):
+ * out = a * exp3(d), then its first-order renormalisation of the product. */
+static void {p}_quaternion_integrate(const double *a, const double *d, double *out)
+{{
+    double n, s, ex, ey, ez, ew, k;
+    n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    s = n > 0.0 ? sin(0.5 * n) / n : 0.5;
+    ex = s * d[0];
+    ey = s * d[1];
+    ez = s * d[2];
+    ew = cos(0.5 * n);
+    out[0] = a[3] * ex + ew * a[0] + (a[1] * ez - a[2] * ey);
+    out[1] = a[3] * ey + ew * a[1] + (a[2] * ex - a[0] * ez);
+    out[2] = a[3] * ez + ew * a[2] + (a[0] * ey - a[1] * ex);
+    out[3] = a[3] * ew - (a[0] * ex + a[1] * ey + a[2] * ez);
+    k = 0.5 * (3.0 - (out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]));
+    out[0] *= k;
+    out[1] *= k;
+    out[2] *= k;
+    out[3] *= k;
+}}
+"""
+
+
+def integrate_code(segments: Iterable[JointSegment], nq: int, nv: int, p: str) -> str:
+    """Body of ``static void {p}_integrate(a, d, x)``: x = a ⊕ d (d of length 2 nv), as
+    Pinocchio's ``integrate``: a sum on vector coordinates and velocities,
+    a ⊗ exp3(d) renormalised to first order on a spherical joint."""
+    lines: list[str] = []
+    for seg in segments:
+        q, v = seg.idx_q, seg.idx_v
+        if seg.kind == VECTOR:
+            lines.append(f"    x[{q}] = a[{q}] + d[{v}]; /* {seg.name} */")
+        elif seg.kind == SPHERICAL:
+            lines.append(
+                f"    {p}_quaternion_integrate(a + {q}, d + {v}, x + {q}); /* {seg.name} */"
+            )
+        else:  # pragma: no cover - joint_segments refuses other kinds
+            raise ExportError(f"no C integration code for joint kind {seg.kind!r}")
+    lines.append("    /* velocities: v0 + dv */")
+    lines.append(f"    for (i = 0; i < {nv}; ++i) x[{nq} + i] = a[{nq} + i] + d[{nv} + i];")
+    return "\n".join(lines)
+
+
 def _header(law: ExportedLaw, p: str) -> str:
     P = p.upper()
     names, units = state_labels(law)

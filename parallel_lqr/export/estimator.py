@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -33,9 +33,6 @@ from parallel_lqr.errors import ControllerError, ExportError
 from parallel_lqr.estimation import Sensors, SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.export.law import VECTOR, JointSegment, joint_segments
 from parallel_lqr.linalg import index_order
-
-if TYPE_CHECKING:
-    from parallel_lqr.robot import ParallelRobot
 
 OK, BEFORE_START, AFTER_END, NOT_FINITE = 0, 1, 2, 3
 """Return codes of ``plqr_estimator_update`` and ``plqr_estimator_reset``."""
@@ -146,15 +143,6 @@ def _augment_b(b: np.ndarray, n_force: int) -> np.ndarray:
     return np.concatenate([b, pad], axis=-2)
 
 
-def _check_vector(robot: ParallelRobot, segments: tuple[JointSegment, ...]) -> None:
-    lie = [s.name for s in segments if s.kind != VECTOR]
-    if lie:
-        raise ExportError(
-            f"the estimator export supports revolute and prismatic joints only; "
-            f"{robot.name} has {', '.join(lie)} (Lie-group joints: export the law alone)"
-        )
-
-
 def exported_estimator(
     estimator: SteadyStateKalman | TrajectoryKalman,
     *,
@@ -177,7 +165,7 @@ def exported_estimator(
     Raises
     ------
     ExportError
-        For another estimator, or a robot with Lie-group joints.
+        For another estimator, or a joint type without C code (as for the law).
     """
     if not isinstance(estimator, (SteadyStateKalman, TrajectoryKalman)):
         raise ExportError(
@@ -186,7 +174,6 @@ def exported_estimator(
         )
     robot = estimator.robot
     segments = joint_segments(robot.model)
-    _check_vector(robot, segments)
     sensors = estimator.sensors
     dt = 1.0 / sensors.rate
     res = estimator.result
@@ -309,7 +296,7 @@ class LinearKalman:
 
     def _output(self, k: int) -> np.ndarray:
         tab = self.tables
-        dx = (self._bases[k] @ self.z[: tab.n_error])[: tab.nx]
+        dx = (self._bases[k] @ self.z[: tab.n_error])[: tab.ndx]
         self._x = _integrate(tab, tab.states[k], dx)
         return self._x
 
@@ -365,13 +352,65 @@ class LinearKalman:
 
 
 def _difference(tab: ExportedEstimator, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
-    """x ⊖ x_ref on a vector space: (q - q_ref, v - v_ref)."""
-    return x - x_ref
+    """x ⊖ x_ref, joint by joint, in the C code's arithmetic (codegen.difference_code)."""
+    if all(seg.kind == VECTOR for seg in tab.segments):
+        return x - x_ref
+    nq, nv = tab.nq, tab.nv
+    dx = np.empty(2 * nv)
+    for seg in tab.segments:
+        q, v = seg.idx_q, seg.idx_v
+        if seg.kind == VECTOR:
+            dx[v] = x[q] - x_ref[q]
+        else:
+            dx[v : v + 3] = _quaternion_difference(x_ref[q : q + 4], x[q : q + 4])
+    dx[nv:] = x[nq:] - x_ref[nq:]
+    return dx
 
 
 def _integrate(tab: ExportedEstimator, x_ref: np.ndarray, dx: np.ndarray) -> np.ndarray:
-    """x_ref ⊕ dx on a vector space."""
-    return x_ref + dx
+    """x_ref ⊕ dx, joint by joint, in the C code's arithmetic (codegen.integrate_code)."""
+    if all(seg.kind == VECTOR for seg in tab.segments):
+        return x_ref + dx
+    nq, nv = tab.nq, tab.nv
+    x = np.empty(nq + nv)
+    for seg in tab.segments:
+        q, v = seg.idx_q, seg.idx_v
+        if seg.kind == VECTOR:
+            x[q] = x_ref[q] + dx[v]
+        else:
+            x[q : q + 4] = _quaternion_integrate(x_ref[q : q + 4], dx[v : v + 3])
+    x[nq:] = x_ref[nq:] + dx[nv:]
+    return x
+
+
+def _quaternion_difference(a: np.ndarray, b: np.ndarray) -> list[float]:
+    """log3(conj(a) b) of unit quaternions (x, y, z, w): the C code's operations, in order."""
+    a0, a1, a2, a3 = (float(v) for v in a)
+    b0, b1, b2, b3 = (float(v) for v in b)
+    px = a3 * b0 - b3 * a0 - (a1 * b2 - a2 * b1)
+    py = a3 * b1 - b3 * a1 - (a2 * b0 - a0 * b2)
+    pz = a3 * b2 - b3 * a2 - (a0 * b1 - a1 * b0)
+    pw = a3 * b3 + a0 * b0 + a1 * b1 + a2 * b2
+    if pw < 0.0:
+        px, py, pz, pw = -px, -py, -pz, -pw
+    n = math.sqrt(px * px + py * py + pz * pz)
+    s = 2.0 * math.atan2(n, pw) / n if n > 0.0 else 2.0 / pw
+    return [s * px, s * py, s * pz]
+
+
+def _quaternion_integrate(a: np.ndarray, d: np.ndarray) -> list[float]:
+    """a exp3(d), renormalised to first order: the C code's operations, in order."""
+    a0, a1, a2, a3 = (float(v) for v in a)
+    d0, d1, d2 = (float(v) for v in d)
+    n = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    s = math.sin(0.5 * n) / n if n > 0.0 else 0.5
+    ex, ey, ez, ew = s * d0, s * d1, s * d2, math.cos(0.5 * n)
+    o0 = a3 * ex + ew * a0 + (a1 * ez - a2 * ey)
+    o1 = a3 * ey + ew * a1 + (a2 * ex - a0 * ez)
+    o2 = a3 * ez + ew * a2 + (a0 * ey - a1 * ex)
+    o3 = a3 * ew - (a0 * ex + a1 * ey + a2 * ez)
+    k = 0.5 * (3.0 - (o0 * o0 + o1 * o1 + o2 * o2 + o3 * o3))
+    return [o0 * k, o1 * k, o2 * k, o3 * k]
 
 
 __all__ = [

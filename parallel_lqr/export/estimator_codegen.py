@@ -10,7 +10,18 @@ lives in the caller's buffer, after the estimate.
 from __future__ import annotations
 
 from parallel_lqr.errors import ExportError
-from parallel_lqr.export.codegen import _PREFIX, _array, _comment_safe, _num, _strings, state_labels
+from parallel_lqr.export.codegen import (
+    _PREFIX,
+    _QUAT,
+    _QUAT_INTEGRATE,
+    _array,
+    _comment_safe,
+    _num,
+    _strings,
+    difference_code,
+    integrate_code,
+    state_labels,
+)
 from parallel_lqr.export.estimator import (
     AFTER_END,
     BEFORE_START,
@@ -18,6 +29,7 @@ from parallel_lqr.export.estimator import (
     OK,
     ExportedEstimator,
 )
+from parallel_lqr.export.law import SPHERICAL
 
 GIVES_UP = (
     "It predicts with the linearisation around the reference (Phi, Gamma), not",
@@ -148,6 +160,7 @@ def _header(est: ExportedEstimator, p: str) -> str:
         f'#define {E}_KIND "{est.kind}"',
         f"#define {E}_NX {est.nx}",
         f"#define {E}_NU {est.nu}",
+        f"#define {E}_NDX {2 * est.nv} /* length of x (-) x_ref */",
         f"#define {E}_NY {est.ny}",
         f"#define {E}_NE {est.n_error} /* tangent error e */",
         f"#define {E}_NF {est.n_force} /* estimated force f */",
@@ -215,7 +228,7 @@ def _source(est: ExportedEstimator, p: str) -> str:
         f"static const double {s}_states[{n}][{E}_NX] = {_array(est.states)};",
         f"static const double {s}_actions[{n}][{E}_NU] = {_array(est.actions)};",
         f"static const double {s}_readings[{n}][{E}_NY] = {_array(est.readings)};",
-        f"static const double {s}_bases[{n}][{E}_NX][{E}_NE] = {_array(est.bases)};",
+        f"static const double {s}_bases[{n}][{E}_NDX][{E}_NE] = {_array(est.bases)};",
         f"static const double {s}_phi[{n}][{E}_NZ][{E}_NZ] = {_array(est.phi)};",
         f"static const double {s}_gamma[{n}][{E}_NZ][{E}_NU] = {_array(est.gamma)};",
         f"static const double {s}_c[{n}][{E}_NY][{E}_NZ] = {_array(est.c)};",
@@ -227,6 +240,24 @@ def _source(est: ExportedEstimator, p: str) -> str:
         "    for (i = 0; i < n; ++i)",
         "        if (!isfinite(x[i])) return 0;",
         "    return 1;",
+        "}",
+        "",
+    ]
+    if any(seg.kind == SPHERICAL for seg in est.segments):
+        out += [_QUAT.format(p=s), _QUAT_INTEGRATE.format(p=s)]
+    out += [
+        "/* dx = x (-) x0: the tangent-space difference, joint by joint. */",
+        f"static void {s}_difference(const double *x, const double *x0, double *dx)",
+        "{",
+        "    int i;",
+        difference_code(est.segments, est.nq, est.nv, s),
+        "}",
+        "",
+        "/* x = a (+) d: the state moved by the tangent vector d, joint by joint. */",
+        f"static void {s}_integrate(const double *a, const double *d, double *x)",
+        "{",
+        "    int i;",
+        integrate_code(est.segments, est.nq, est.nv, s),
         "}",
         "",
     ]
@@ -250,21 +281,23 @@ def _source(est: ExportedEstimator, p: str) -> str:
             "",
         ]
     out += [
-        "/* x_hat = x_ref,k (+) U_k e (revolute and prismatic joints: a sum). */",
+        "/* x_hat = x_ref,k (+) U_k e. */",
         f"static void {s}_output(long k, double *x_hat)",
         "{",
         f"    const double *e = x_hat + {E}_NX;",
+        f"    double dx[{E}_NDX];",
         "    int i, l;",
-        f"    for (i = 0; i < {E}_NX; ++i) {{",
+        f"    for (i = 0; i < {E}_NDX; ++i) {{",
         "        double acc = 0.0;",
         f"        for (l = 0; l < {E}_NE; ++l) acc += {s}_bases[k][i][l] * e[l];",
-        f"        x_hat[i] = {s}_states[k][i] + acc;",
+        "        dx[i] = acc;",
         "    }",
+        f"    {s}_integrate({s}_states[k], dx, x_hat);",
         "}",
         "",
         f"int {p}_estimator_reset(double t, const double *x0, double *x_hat)",
         "{",
-        f"    double dx[{E}_NX];",
+        f"    double dx[{E}_NDX];",
         f"    double *z = x_hat + {E}_NX;",
         "    long k = 0, j = 0;",
         f"    int i, l, code = {E}_OK;",
@@ -281,10 +314,10 @@ def _source(est: ExportedEstimator, p: str) -> str:
         ]
     out += [
         "    (void)j;",
-        f"    for (i = 0; i < {E}_NX; ++i) dx[i] = x0[i] - {s}_states[k][i];",
+        f"    {s}_difference(x0, {s}_states[k], dx);",
         f"    for (l = 0; l < {E}_NE; ++l) {{",
         "        double acc = 0.0;",
-        f"        for (i = 0; i < {E}_NX; ++i) acc += {s}_bases[k][i][l] * dx[i];",
+        f"        for (i = 0; i < {E}_NDX; ++i) acc += {s}_bases[k][i][l] * dx[i];",
         "        z[l] = acc;",
         "    }",
         f"    for (l = {E}_NE; l < {E}_NZ; ++l) z[l] = 0.0;",
