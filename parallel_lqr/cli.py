@@ -973,16 +973,27 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _default_reference(robot: Any) -> Any:
-    """The reference shipped beside a robot's YAML: ``throw.npz``, else ``plan.npz``."""
+    """The reference shipped beside a robot's YAML for it: ``throw.npz``, else ``plan.npz``.
+
+    A variant beside a robot (``five_bar_ball`` beside ``five_bar``) shares its
+    folder, so a file counts only when its metadata names this robot.
+    """
     from parallel_lqr.errors import TrajectoryError
+    from parallel_lqr.trajectory import Trajectory
 
     folder = robot.description.path.parent
+    others = []
     for name in ("throw.npz", "plan.npz"):
         if (folder / name).is_file():
-            return folder / name
+            made_for = Trajectory.load(folder / name).meta.get("robot")
+            if made_for in (None, robot.name):
+                return folder / name
+            others.append(f"{name} is {made_for}'s")
+    found = f" ({', '.join(others)})" if others else ""
     raise TrajectoryError(
-        f"no --trajectory given and {folder} has no throw.npz or plan.npz; make one with "
-        f"'parallel-lqr plan {robot.name} --to POSE --out {folder / 'plan.npz'}'"
+        f"no --trajectory given and {folder} has no throw.npz or plan.npz for "
+        f"{robot.name}{found}; make one with "
+        f"'parallel-lqr plan {robot.name} --to POSE --out plan.npz' and pass --trajectory plan.npz"
     )
 
 

@@ -152,6 +152,21 @@ def test_track_with_a_missing_trajectory_exits_2(tmp_path):
     assert proc.returncode == 2 and "none.npz: file not found" in proc.stderr
 
 
+def test_track_does_not_take_a_reference_made_for_another_robot_in_its_folder(tmp_path):
+    # five_bar_ball lives beside the five-bar, whose throw.npz has 8 states per knot
+    # against its 13: the default reference must be refused by name, not by size.
+    proc = subprocess.run(
+        [sys.executable, "-m", "parallel_lqr", "track", "five_bar_ball", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert "for five_bar_ball (throw.npz is five_bar's)" in proc.stderr
+    assert "parallel-lqr plan five_bar_ball" in proc.stderr
+    assert not any(tmp_path.iterdir())
+
+
 def test_stabilize_campaign_reports_the_recovery_rate(capsys, tmp_path):
     out = run_json(
         capsys,
