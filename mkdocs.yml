@@ -99,7 +99,11 @@ nav:
       - parallel_lqr.idle: api/idle.md
       - parallel_lqr.scale: api/scale.md
       - parallel_lqr.singularities: api/singularities.md
+      - parallel_lqr.weights: api/weights.md
+      - parallel_lqr.stabilizability: api/stabilizability.md
+      - parallel_lqr.fixed_point: api/fixed_point.md
       - parallel_lqr.lqr: api/lqr.md
+      - parallel_lqr.trajectory_lqr: api/trajectory_lqr.md
       - parallel_lqr.trajectory: api/trajectory.md
       - parallel_lqr.ct: api/ct.md
       - parallel_lqr.estimation: api/estimation.md

@@ -17,8 +17,9 @@ pytest.importorskip("pytest_benchmark")
 from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import FIVE_BAR, blas_threads_limited, law_samples, swing_reference  # noqa: E402
 from parallel_lqr.ct import ComputedTorque  # noqa: E402
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR  # noqa: E402
+from parallel_lqr.lqr import FixedPointLQR  # noqa: E402
 from parallel_lqr.preload import holding_equilibrium  # noqa: E402
+from parallel_lqr.trajectory_lqr import TrajectoryLQR  # noqa: E402
 
 pytestmark = pytest.mark.benchmark(group="control law (five-bar)")
 

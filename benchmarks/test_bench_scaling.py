@@ -14,8 +14,9 @@ from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import blas_threads_limited, five_bar_chain, law_samples  # noqa: E402
 from parallel_lqr.ct import ComputedTorque  # noqa: E402
 from parallel_lqr.dynamics import dynamics_of  # noqa: E402
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, continuous_basis  # noqa: E402
+from parallel_lqr.lqr import FixedPointLQR  # noqa: E402
 from parallel_lqr.trajectory import Trajectory  # noqa: E402
+from parallel_lqr.trajectory_lqr import TrajectoryLQR, continuous_basis  # noqa: E402
 
 SIZES = [1, 2, 4, 8, 15]
 

@@ -10,14 +10,10 @@ pytest.importorskip("pytest_benchmark")
 from parallel_lqr import load_robot  # noqa: E402
 from parallel_lqr.bench import FIVE_BAR, blas_threads_limited, swing_reference  # noqa: E402
 from parallel_lqr.dynamics import dynamics_of  # noqa: E402
-from parallel_lqr.lqr import (  # noqa: E402
-    TrajectoryLQR,
-    continuous_basis,
-    riccati_backward,
-    weights,
-)
 from parallel_lqr.preload import holding_equilibrium  # noqa: E402
 from parallel_lqr.trajectory import Trajectory  # noqa: E402
+from parallel_lqr.trajectory_lqr import TrajectoryLQR, continuous_basis, riccati_backward  # noqa: E402
+from parallel_lqr.weights import weights  # noqa: E402
 
 pytestmark = pytest.mark.benchmark(group="gain synthesis (five-bar, 5 s at 1 kHz)")
 

@@ -26,14 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from parallel_lqr import NotStabilizableError, load_robot
-from parallel_lqr.lqr import (
-    FixedPointLQR,
-    lqr_full_state,
-    stabilizability,
-    tangent_linearization,
-    weights,
-)
+from parallel_lqr.fixed_point import tangent_linearization
+from parallel_lqr.lqr import FixedPointLQR, lqr_full_state
 from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.stabilizability import stabilizability
+from parallel_lqr.weights import weights
 
 
 def show(label: str, lqr: FixedPointLQR, robot) -> None:

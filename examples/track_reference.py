@@ -20,12 +20,12 @@ from pathlib import Path
 import numpy as np
 
 from parallel_lqr import load_robot
-from parallel_lqr.lqr import TrajectoryLQR
 from parallel_lqr.planning import TorqueProfile, integrate
 from parallel_lqr.plotting import plot_tracking, save_figure
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.simulation import SimulationOptions, simulate
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 
 def tracking_error(run, reference: Trajectory, nq: int) -> np.ndarray:

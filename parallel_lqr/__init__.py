@@ -24,10 +24,11 @@ the reference; modules named here that do not exist yet are placed already.
 3. description: description, urdf, joints, sdf, registry, trajectory
 4. robot: robot, tangent, scale, idle
 5. dynamics: dynamics, settle
-6. controllers: lqr, ct, estimation | simulation: plant, simulation, mujoco
-7. policies: preload | analysis: singularities
-8. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export
-9. interface: cli, __main__
+6. LQR problem: weights, stabilizability, fixed_point
+7. controllers: lqr, trajectory_lqr, ct, estimation | simulation: plant, simulation, mujoco
+8. policies: preload | analysis: singularities
+9. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export
+10. interface: cli, __main__
 
 The package itself (this file) re-exports the main entry points and is not a
 layer: no module imports from ``parallel_lqr`` directly.
@@ -65,13 +66,7 @@ from parallel_lqr.errors import (  # noqa: E402
     TrajectoryError,
     ViewerError,
 )
-from parallel_lqr.lqr import (  # noqa: E402
-    FixedPointLQR,
-    LQRResult,
-    TrajectoryLQR,
-    TrajectoryLQRResult,
-    weights,
-)
+from parallel_lqr.lqr import FixedPointLQR, LQRResult  # noqa: E402
 from parallel_lqr.plant import PinocchioPlant, Plant  # noqa: E402
 from parallel_lqr.preload import holding_equilibrium  # noqa: E402
 from parallel_lqr.registry import robot_path, shipped_robots  # noqa: E402
@@ -84,7 +79,9 @@ from parallel_lqr.simulation import (  # noqa: E402
 )
 from parallel_lqr.tangent import tangent_basis  # noqa: E402
 from parallel_lqr.trajectory import Trajectory  # noqa: E402
+from parallel_lqr.trajectory_lqr import TrajectoryLQR, TrajectoryLQRResult  # noqa: E402
 from parallel_lqr.version import __version__ as __version__  # noqa: E402
+from parallel_lqr.weights import weights  # noqa: E402
 
 __all__ = [
     "AssemblyError",

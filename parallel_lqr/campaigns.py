@@ -371,7 +371,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
 
 
 def _trajectory_lqr(robot: ParallelRobot, reference: Trajectory) -> Any:
-    from parallel_lqr.lqr import TrajectoryLQR  # the controllers layer, below this one
+    from parallel_lqr.trajectory_lqr import TrajectoryLQR  # the controllers layer, below this one
 
     return TrajectoryLQR(robot, reference)
 

@@ -32,7 +32,7 @@ from parallel_lqr.estimation import make_estimator
 from parallel_lqr.files import check_out_dir, check_output, json_text, write_file
 from parallel_lqr.idle import idle_joint_mask
 from parallel_lqr.joints import format_quantity, unit_label
-from parallel_lqr.lqr import TrajectoryLQR, sampled_fixed_point_lqr
+from parallel_lqr.lqr import sampled_fixed_point_lqr
 from parallel_lqr.mujoco import MujocoOptions, MujocoPlant
 from parallel_lqr.plant import PinocchioPlant, Plant
 from parallel_lqr.preload import holding_equilibrium
@@ -48,6 +48,7 @@ from parallel_lqr.simulation import (
 )
 from parallel_lqr.tangent import null_space
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 CONTROLLERS = ("lqr", "ct")
 """The controllers of the test cases: the tangent-space LQR and computed torque."""

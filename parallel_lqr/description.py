@@ -185,7 +185,7 @@ class RobotDescription:
         closure's ``frame_a`` is used then).
     weights:
         The LQR weights the YAML gives (any of ``k_q, k_v, k_u``); the others
-        follow the robot's scale (:func:`parallel_lqr.lqr.default_weights`).
+        follow the robot's scale (:func:`parallel_lqr.weights.default_weights`).
     push:
         The default pushes of ``stabilize`` the YAML gives: ``max_force`` [N],
         ``frame``, ``direction`` (any of them); the others follow the robot's

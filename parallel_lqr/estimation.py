@@ -1,7 +1,8 @@
 """Output feedback: sensors, observability and Kalman filters on the state manifold.
 
-The LQRs of :mod:`parallel_lqr.lqr` feed back the full state x = (q, v).  A
-real parallel robot measures a few things, typically its actuated joints:
+The LQRs of :mod:`parallel_lqr.lqr` and :mod:`parallel_lqr.trajectory_lqr` feed back
+the full state x = (q, v).  A real parallel robot measures a few things,
+typically its actuated joints:
 
     y = h(x) + w,   w ~ N(0, R)        (R = diag(noise^2))
 
@@ -49,10 +50,12 @@ import scipy.linalg
 from parallel_lqr.description import DEFAULT_SENSOR_NOISE, SensorSpec, load_sensors
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import AssemblyError, ControllerError, NotObservableError
+from parallel_lqr.fixed_point import tangent_linearization
 from parallel_lqr.integration import rk4_step
-from parallel_lqr.lqr import PBH_TOL, continuous_basis, tangent_linearization
 from parallel_lqr.robot import LWA
+from parallel_lqr.stabilizability import PBH_TOL
 from parallel_lqr.tangent import tangent_basis
+from parallel_lqr.trajectory_lqr import continuous_basis
 
 if TYPE_CHECKING:
     from parallel_lqr.robot import ParallelRobot
@@ -395,7 +398,7 @@ def observability_along(
 ) -> Observability:
     """The frozen-time dual PBH test at every ``every``-th knot of a reference;
     the report of the worst knot (its ``time`` set).  ``linearization``: the
-    (A~, U) of the knots, e.g. from a :class:`~parallel_lqr.lqr.TrajectoryLQR`."""
+    (A~, U) of the knots, e.g. from a :class:`~parallel_lqr.trajectory_lqr.TrajectoryLQR`."""
     sensors = sensors if isinstance(sensors, Sensors) else sensors_for(robot, sensors)
     a_all, u_all = linearization if linearization is not None else _tangent_along(robot, reference)
     worst: Observability | None = None
@@ -849,7 +852,7 @@ class TrajectoryKalman(_ManifoldFilter):
     sensors, process_noise, force_noise, force_walk:
         As for :class:`SteadyStateKalman`.
     lqr:
-        A :class:`~parallel_lqr.lqr.TrajectoryLQR` along the same reference,
+        A :class:`~parallel_lqr.trajectory_lqr.TrajectoryLQR` along the same reference,
         whose basis and A~ are reused (else they are computed here).
     """
 

@@ -58,7 +58,7 @@ IDLE_NEUTRAL = 1e-3
 left out of the design (in 5 s they move by less than 0.5 %).  Faster idle
 modes (a spinning rod whose centre of mass is off its axis is a pendulum) are
 coupled to the rest by gravity or inertia and are controlled with the others
-(:func:`parallel_lqr.lqr.split_linearization`); settling
+(:func:`parallel_lqr.fixed_point.split_linearization`); settling
 (:mod:`parallel_lqr.settle`) leaves no idle motion unstable faster than this."""
 
 PART_TOL = 1e-3

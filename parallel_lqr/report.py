@@ -11,12 +11,15 @@ import pinocchio as pin
 from parallel_lqr.dynamics import EQUILIBRIUM_TOL, dynamics_of
 from parallel_lqr.errors import NotStabilizableError, ParallelLQRError
 from parallel_lqr.estimation import observability
+from parallel_lqr.fixed_point import split_linearization
 from parallel_lqr.idle import find_idle_motions
-from parallel_lqr.lqr import FixedPointLQR, default_weights, split_linearization, stabilizability
+from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.registry import shipped_robots
 from parallel_lqr.robot import ParallelRobot, load_robot
 from parallel_lqr.settle import rest_along_idle
+from parallel_lqr.stabilizability import stabilizability
+from parallel_lqr.weights import default_weights
 
 
 def check_report(

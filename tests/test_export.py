@@ -35,10 +35,11 @@ from parallel_lqr.export import (
 )
 from parallel_lqr.export.codegen import difference_code, interpolate_code
 from parallel_lqr.export.design import export_robot
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.simulation import SimulationOptions, paper_disturbances, simulate
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 ROOT = Path(__file__).resolve().parents[1]
 THROW = ROOT / "robots" / "five_bar" / "throw.npz"

@@ -29,9 +29,9 @@ from parallel_lqr.export import (
     load_compiled_estimator,
 )
 from parallel_lqr.export.estimator import AFTER_END, BEFORE_START, NOT_FINITE, OK
-from parallel_lqr.lqr import TrajectoryLQR
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 ROOT = Path(__file__).resolve().parents[1]
 THROW = ROOT / "robots" / "five_bar" / "throw.npz"

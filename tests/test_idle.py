@@ -10,13 +10,14 @@ from parallel_lqr import NotStabilizableError
 from parallel_lqr.cases import HoldOptions, hold_run
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.idle import find_idle_motions, idle_velocities, split_tangent
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.report import check_report
 from parallel_lqr.robot import LWA
 from parallel_lqr.settle import rest_along_idle
 from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 
 def test_body_between_two_coaxial_joints_has_one_idle_motion(coaxial_five_bar):
@@ -137,9 +138,9 @@ def test_a_hanging_rod_coupled_well_enough_is_controlled(rssr_rod_offset):
 def test_a_weakly_controllable_hanging_rod_is_left_out_and_the_full_loop_is_stable(
     rssr_rod_offset, monkeypatch
 ):
-    import parallel_lqr.lqr as lqr_module
+    import parallel_lqr.fixed_point as fixed_point
 
-    monkeypatch.setattr(lqr_module, "IDLE_CONTROL_MARGIN", 1.0)  # every rod counts as weak
+    monkeypatch.setattr(fixed_point, "IDLE_CONTROL_MARGIN", 1.0)  # every rod counts as weak
     result = FixedPointLQR(rssr_rod_offset, holding_equilibrium(rssr_rod_offset)).result
     assert result.n_coupled == 0
     assert all(abs(p.real) < 1e-6 and abs(p.imag) > 1 for p in result.idle_poles)

@@ -12,12 +12,13 @@ from parallel_lqr import RobotDescriptionError, load_robot
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.joints import JOINT_TYPES
 from parallel_lqr.linalg import null_space
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.plant import PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.simulation import SimulationOptions, simulate
 from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 DATA = Path(__file__).resolve().parent / "data" / "rssr"
 
@@ -355,7 +356,7 @@ def test_trajectory_lqr_on_a_held_ball_pose_tends_to_the_fixed_point_gain(couple
 @pytest.mark.parametrize("pose", ["home", "upright"])
 def test_five_bar_with_a_ball_forearm_has_the_planar_modes_plus_an_idle_spin(pose):
     """Same holding action, same E, and open-loop poles = the planar five-bar's + {0, 0}."""
-    from parallel_lqr.lqr import tangent_linearization
+    from parallel_lqr.fixed_point import tangent_linearization
     from parallel_lqr.preload import holding_equilibrium
 
     root = Path(__file__).resolve().parents[1] / "robots" / "five_bar"

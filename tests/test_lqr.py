@@ -8,20 +8,15 @@ import scipy.linalg
 
 from parallel_lqr import ControllerError, NotStabilizableError
 from parallel_lqr.dynamics import dynamics_of
-from parallel_lqr.lqr import (
-    FixedPointLQR,
-    TrajectoryLQR,
-    continuous_basis,
-    lqr_full_state,
-    stabilizability,
-    tangent_linearization,
-    weights,
-    zero_order_hold,
-)
+from parallel_lqr.fixed_point import tangent_linearization
+from parallel_lqr.lqr import FixedPointLQR, lqr_full_state, zero_order_hold
 from parallel_lqr.plant import PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.simulation import SimulationOptions, simulate
+from parallel_lqr.stabilizability import stabilizability
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR, continuous_basis
+from parallel_lqr.weights import weights
 
 
 def test_full_state_lqr_is_not_stabilizable_as_section_iii_says(five_bar):

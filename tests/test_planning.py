@@ -142,8 +142,8 @@ def test_yaml_summary_matches_the_stored_trajectory(five_bar, throw):
 
 
 def test_stored_throw_is_tracked_through_both_crossings(five_bar, throw):
-    from parallel_lqr.lqr import TrajectoryLQR
     from parallel_lqr.tangent import tangent_basis
+    from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
     ctrl = TrajectoryLQR(five_bar, throw)
     rng = np.random.default_rng(7)
@@ -429,8 +429,8 @@ def test_trajectory_lqr_tracks_a_planned_motion_of_a_ball_joint_robot():
     """Plan on the two-ball RSSR, start 0.02 off the reference along the tangent space, and
     track: the error x (-) x0(t) shrinks, on the manifold, with no divergence."""
     from parallel_lqr.cases import joint_errors
-    from parallel_lqr.lqr import TrajectoryLQR
     from parallel_lqr.simulation import SimulationOptions, simulate
+    from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
     robot = load_robot(ROOT / "tests" / "data" / "rssr" / "rssr_coupled.yaml")
     x0 = robot.state(robot.pose("rest"))

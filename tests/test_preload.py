@@ -7,9 +7,12 @@ import pytest
 
 from parallel_lqr import NotStabilizableError, RobotDescriptionError, load_robot
 from parallel_lqr.dynamics import dynamics_of
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, stabilizability, tangent_linearization
+from parallel_lqr.fixed_point import tangent_linearization
+from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import choose_holding_action, headroom_preload, holding_equilibrium
+from parallel_lqr.stabilizability import stabilizability
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 from .conftest import make_five_bar
 

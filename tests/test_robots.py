@@ -13,12 +13,13 @@ import scipy.linalg
 
 from parallel_lqr import load_robot
 from parallel_lqr.dynamics import dynamics_of
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.plant import PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.simulation import Disturbance, SimulationOptions, simulate
 from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 from .conftest import ROOT
 from .helpers import fd4, relative_error

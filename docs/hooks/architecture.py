@@ -60,7 +60,7 @@ def _picture(layers: list[tuple[int, str, list[str]]], modules: dict) -> str:
             lines += [" " * (width // 2) + "|" + label, " " * (width // 2) + "v"]
         lines += [
             "+" + "-" * width + "+",
-            f"| {level} {text:<{width - 3}}|",
+            f"| {f'{level} {text}':<{width - 1}}|",
             "+" + "-" * width + "+",
         ]
     return "```text\n" + "\n".join(lines) + "\n```"

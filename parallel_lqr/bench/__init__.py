@@ -10,10 +10,10 @@ JSON-ready dictionary; :func:`format_report` turns it into text and
 2. **Linearisation**: the exact derivatives of g against central finite
    differences (and Pinocchio's own, fused, derivative as a cost floor):
    time and agreement.
-3. **Gain synthesis**: a :class:`~parallel_lqr.lqr.TrajectoryLQR` on a 5 s
+3. **Gain synthesis**: a :class:`~parallel_lqr.trajectory_lqr.TrajectoryLQR` on a 5 s
    reference at 1 kHz knots, with the share of each part (basis, derivatives,
    Riccati) as the constructor itself records it
-   (:attr:`~parallel_lqr.lqr.TrajectoryLQRResult.timings`).
+   (:attr:`~parallel_lqr.trajectory_lqr.TrajectoryLQRResult.timings`).
 4. **Simulation**: the real-time factor of a closed loop (discrete
    fixed-point LQR at 1 kHz, RK4, projection when the drift exceeds its
    tolerance), where each step's time goes, and g against one call of

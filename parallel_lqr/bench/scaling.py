@@ -18,15 +18,11 @@ from parallel_lqr.bench.harness import RATE, Settings, measure, stats, time_once
 from parallel_lqr.bench.references import law_samples
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import dynamics_of
-from parallel_lqr.lqr import (
-    FixedPointLQR,
-    TrajectoryLQR,
-    continuous_basis,
-    riccati_backward,
-    weights,
-)
+from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.robot import ParallelRobot, load_robot
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR, continuous_basis, riccati_backward
+from parallel_lqr.weights import weights
 
 __all__ = ["SCALING_SERIES", "bench_scaling"]
 

@@ -30,13 +30,14 @@ from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import Equilibrium, dynamics_of
 from parallel_lqr.errors import ParallelLQRError
 from parallel_lqr.estimation import SteadyStateKalman, TrajectoryKalman
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.plant import PROJECTION_TOL, PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import KinematicsSolution, ParallelRobot
 from parallel_lqr.simulation import SimulationOptions, simulate
 from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 __all__ = [
     "Case",

@@ -1,7 +1,7 @@
 """Export of the control laws to dependency-free C99, and the compiled law back in Python.
 
 The top layer of the package, beside the command line: it reads a finished
-:class:`~parallel_lqr.lqr.FixedPointLQR` or :class:`~parallel_lqr.lqr.TrajectoryLQR`
+:class:`~parallel_lqr.lqr.FixedPointLQR` or :class:`~parallel_lqr.trajectory_lqr.TrajectoryLQR`
 and writes a header and a source that need nothing beyond ``<math.h>``::
 
     from parallel_lqr.export import export_c, load_compiled
@@ -51,7 +51,8 @@ def export_c(
     Parameters
     ----------
     controller:
-        A :class:`~parallel_lqr.lqr.FixedPointLQR` or :class:`~parallel_lqr.lqr.TrajectoryLQR`.
+        A :class:`~parallel_lqr.lqr.FixedPointLQR` or
+        :class:`~parallel_lqr.trajectory_lqr.TrajectoryLQR`.
     folder:
         Output folder (created if needed); ``<prefix>_law.h`` and ``<prefix>_law.c`` are
         written there.

@@ -13,11 +13,13 @@ from parallel_lqr.estimation import ESTIMATORS, SteadyStateKalman, TrajectoryKal
 from parallel_lqr.export.build import CExport, write_c, write_estimator_c
 from parallel_lqr.export.estimator import exported_estimator
 from parallel_lqr.export.law import exported_law
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR, Weight, default_weights
+from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import ParallelRobot
 from parallel_lqr.trajectory import Trajectory
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 from parallel_lqr.version import __version__
+from parallel_lqr.weights import Weight, default_weights
 
 
 def _weights_text(robot: ParallelRobot, k_q: Any, k_v: Any, k_u: Any) -> str:

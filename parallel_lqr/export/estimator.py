@@ -157,7 +157,7 @@ def exported_estimator(
         A :class:`~parallel_lqr.estimation.SteadyStateKalman` (fixed point) or a
         :class:`~parallel_lqr.estimation.TrajectoryKalman` (along its reference).
     lqr:
-        The :class:`~parallel_lqr.lqr.TrajectoryLQR` the trajectory filter reused, if
+        The :class:`~parallel_lqr.trajectory_lqr.TrajectoryLQR` the trajectory filter reused, if
         any: its B~ along the reference is taken instead of being computed again.
     info:
         Extra lines for the header.

@@ -1,7 +1,7 @@
 """What a C export holds: a control law reduced to its tables, with the robot's names and units.
 
 An :class:`ExportedLaw` is built from a :class:`~parallel_lqr.lqr.FixedPointLQR` or a
-:class:`~parallel_lqr.lqr.TrajectoryLQR` and keeps exactly the numbers the Python law
+:class:`~parallel_lqr.trajectory_lqr.TrajectoryLQR` and keeps exactly the numbers the Python law
 evaluates (u0, x0, G = K~ U^T at a fixed point; the knots, reference states and actions
 and the gains along a trajectory), so the generated C code can repeat the same arithmetic.
 The state layout is described joint by joint (:class:`JointSegment`), because x ⊖ x0
@@ -18,7 +18,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from parallel_lqr.errors import ExportError
-from parallel_lqr.lqr import FixedPointLQR, TrajectoryLQR
+from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 if TYPE_CHECKING:
     import pinocchio as pin

@@ -124,8 +124,8 @@ def track(robot, reference: Trajectory, scale: float, seed: int = 1) -> dict:
     RK4 at 1 ms with projection after each step, the controller evaluated at
     every stage.  Returns the joint-angle errors [rad].
     """
-    from parallel_lqr.lqr import TrajectoryLQR
     from parallel_lqr.tangent import tangent_basis
+    from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
     ctrl = TrajectoryLQR(robot, reference)
     rng = np.random.default_rng(seed)
