@@ -700,7 +700,9 @@ class TrackOptions:
     seed:
         Seed of the push magnitudes.
     max_force:
-        Push magnitudes ~ U(-max_force, max_force) [N], horizontal at the end effector.
+        Push magnitudes ~ U(-max_force, max_force) [N], horizontal at the end effector;
+        ``None``: :func:`default_track_push`, the paper's 10 N on the five-bar and as
+        much relative to the robot's case-A push on another robot.
     width:
         Push duration [s].
     rate:
@@ -725,7 +727,7 @@ class TrackOptions:
     """
 
     seed: int = 0
-    max_force: float = 10.0
+    max_force: float | None = None
     width: float = 0.1
     rate: float = 1000.0
     effort_limit: bool = False
@@ -816,11 +818,27 @@ class TrackReport(_RunReport):
         return self._with_extras(out)
 
 
+TRACK_PUSH_RATIO = 2.0 / 3.0
+"""Case B's largest push over case A's in the paper: 10 N over 15 N on the five-bar."""
+
+
+def default_track_push(robot: ParallelRobot) -> float:
+    """Case B's default largest push [N]: :data:`TRACK_PUSH_RATIO` of case A's
+    (:func:`default_push`), so the paper's 10 N on the five-bar, and pushes scaled to
+    the robot elsewhere (a fifteenth of its weight when its YAML gives no push)."""
+    return default_push(robot)[0] * 2.0 / 3.0  # exactly 10.0 from 15.0
+
+
 def tracking_disturbances(
     duration: float, crossings: Sequence[float], options: TrackOptions = TrackOptions()
 ) -> list[Disturbance]:
     """Case B's pushes: at a quarter and at half of the run, and one ending 50 ms
-    before the second singularity crossing (the paper's hardest moment)."""
+    before the second singularity crossing (the paper's hardest moment).
+
+    ``options.max_force`` is the robot's (:func:`track_run` puts
+    :func:`default_track_push` there when it is None); None here is the paper's 10 N.
+    """
+    max_force = 10.0 if options.max_force is None else options.max_force
     rng = np.random.default_rng(options.seed)
     starts = [0.25 * duration, 0.5 * duration]
     if len(crossings) >= 2:
@@ -828,7 +846,7 @@ def tracking_disturbances(
     starts = sorted(s for s in starts if 0 <= s and s + options.width < duration)
     out = []
     for start in starts:
-        magnitude = rng.uniform(-options.max_force, options.max_force)
+        magnitude = rng.uniform(-max_force, max_force)
         out.append(Disturbance(float(start), options.width, (float(magnitude), 0.0, 0.0)))
     return out
 
@@ -872,6 +890,8 @@ def track_run(
     from parallel_lqr.planning import singularity_crossings
 
     _check_controller(options.controller)
+    if options.max_force is None:
+        options = replace(options, max_force=default_track_push(robot))
     if options.effort_limit:
         check_effort(
             robot,

@@ -245,9 +245,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--disturbance-max",
         type=types.force,
-        default=10.0,
+        default=None,
         metavar="N",
-        help="|push| <= N [N] (10)",
+        help="|push| <= N [N] (default: two thirds of stabilize's default push, so the "
+        "paper's 10 N on the five-bar)",
     )
     p.add_argument(
         "--rate", type=types.rate, default=1000.0, metavar="HZ", help="controller rate [Hz] (1000)"
