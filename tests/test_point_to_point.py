@@ -233,8 +233,9 @@ def test_computed_torque_diverges_at_the_crossing_the_lqr_tracks_through(name):
     robot = load_robot(name)
     reference = Trajectory.load(_default_reference(robot), nx=robot.nx, nu=robot.nu)
     (crossing,) = planning.singularity_crossings(robot, reference)
-    lqr = track_run(robot, reference, TrackOptions(seed=0))
-    ct = track_run(robot, reference, TrackOptions(seed=0, controller="ct"))
+    # the paper's case B pushes, stated: the figures below were measured with them
+    lqr = track_run(robot, reference, TrackOptions(seed=0, max_force=10.0))
+    ct = track_run(robot, reference, TrackOptions(seed=0, max_force=10.0, controller="ct"))
     assert lqr.tracked and not ct.tracked
     # computed torque inverts the dynamics, which has no bounded solution on the locus
     assert ct.max_commanded_action > 1e4 * np.abs(reference.actions).max()
