@@ -34,6 +34,17 @@ def test_shown_output_is_what_the_command_prints(shown, tmp_path):
     )
 
 
+def test_numbers_at_rounding_level_compare_equal_and_nothing_else_does(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text("```console\n$ x\nresidual 3.92e-13, measure 8.2e-17, 0.0375\n```\n")
+    (shown,) = outputs.shown_outputs([page])
+    assert outputs.compare(shown, ["residual 1.1e-12, measure -2.6e-18, 0.0375"])
+    assert not outputs.compare(shown, ["residual 3.92e-13, measure 8.2e-17, 0.0376"])
+    assert not outputs.compare(shown, ["residual 3.92e-8, measure 8.2e-17, 0.0375"])
+    assert outputs.compare(shown, ["residual 0, measure 8.2e-17, 0.0375"])  # 0 elsewhere
+    assert not outputs.compare(shown, ["residual 3.92e-13, measure 8.2e-17, 1.0375"])
+
+
 def test_a_truncated_block_compares_its_first_lines_only(tmp_path):
     page = tmp_path / "page.md"
     page.write_text("```console\n$ parallel-lqr --help\nusage: x\n...\n```\n")

@@ -21,6 +21,10 @@ rewrites the blocks with what the code prints now.  Conventions:
   scratch folder, each after every command (and setup) above it, so a command
   sees the files the ones before it wrote.  The tests run each command once in
   that order, reusing the folder; one command alone replays the ones above it.
+- Numbers below 1e-9 in magnitude, zero included (a residual of 3.9e-13, or 0 on
+  another processor; a singularity measure of 8e-17) are rounding: their digits
+  depend on the BLAS and the processor, so any two of them compare equal.  Every
+  other character must match.
 """
 
 from __future__ import annotations
@@ -153,8 +157,17 @@ def run(shown: Shown, folder: Path | None = None) -> list[str]:
     return [line.rstrip() for line in proc.stdout.rstrip("\n").splitlines()]
 
 
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def _rounding_blind(line: str) -> str:
+    """``line`` with every number below 1e-9 in magnitude (rounding, or 0) written as ``~0``."""
+    return _NUMBER.sub(lambda m: "~0" if abs(float(m.group())) < 1e-9 else m.group(), line)
+
+
 def compare(shown: Shown, actual: list[str]) -> bool:
-    expected = [line.rstrip() for line in shown.expected]
+    expected = [_rounding_blind(line.rstrip()) for line in shown.expected]
+    actual = [_rounding_blind(line) for line in actual]
     return (actual[: len(expected)] if shown.truncated else actual) == expected
 
 
