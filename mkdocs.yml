@@ -106,6 +106,12 @@ nav:
       - parallel_lqr.trajectory_lqr: api/trajectory_lqr.md
       - parallel_lqr.trajectory: api/trajectory.md
       - parallel_lqr.ct: api/ct.md
+      - parallel_lqr.sensors: api/sensors.md
+      - parallel_lqr.observability: api/observability.md
+      - parallel_lqr.manifold_filter: api/manifold_filter.md
+      - parallel_lqr.kalman: api/kalman.md
+      - parallel_lqr.ekf: api/ekf.md
+      - parallel_lqr.naive: api/naive.md
       - parallel_lqr.estimation: api/estimation.md
       - parallel_lqr.plant: api/plant.md
       - parallel_lqr.simulation: api/simulation.md

@@ -23,8 +23,10 @@ import numpy as np
 
 from parallel_lqr import load_robot
 from parallel_lqr.cases import RECOVERY_TOL, score_hold
-from parallel_lqr.estimation import NaiveEstimator, SteadyStateKalman, observability
+from parallel_lqr.kalman import SteadyStateKalman
 from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.naive import NaiveEstimator
+from parallel_lqr.observability import observability
 from parallel_lqr.plotting import plot_estimates, save_figure
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.simulation import SimulationOptions, paper_disturbances, simulate

@@ -25,10 +25,11 @@ the reference; modules named here that do not exist yet are placed already.
 4. robot: robot, tangent, scale, idle
 5. dynamics: dynamics, settle
 6. LQR problem: weights, stabilizability, fixed_point
-7. controllers: lqr, trajectory_lqr, ct, estimation | simulation: plant, simulation, mujoco
-8. policies: preload | analysis: singularities
-9. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export
-10. interface: cli, __main__
+7. controllers: lqr, trajectory_lqr, ct | simulation: plant, simulation, mujoco
+8. estimators: sensors, observability, manifold_filter, kalman, ekf, naive, estimation
+9. policies: preload | analysis: singularities
+10. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export
+11. interface: cli, __main__
 
 The package itself (this file) re-exports the main entry points and is not a
 layer: no module imports from ``parallel_lqr`` directly.

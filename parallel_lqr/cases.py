@@ -139,7 +139,7 @@ class HoldOptions:
         ``"ignore"`` (:class:`~parallel_lqr.simulation.SimulationOptions`).
     sensors:
         Output feedback (LQG): ``"actuated"``, ``"all"`` or a sensors file
-        (:func:`parallel_lqr.estimation.sensors_for`); None feeds back the
+        (:func:`parallel_lqr.sensors.sensors_for`); None feeds back the
         full state.
     estimator:
         ``"kalman"`` (the tangent-space steady-state filter) or ``"naive"``

@@ -457,7 +457,7 @@ def parse_sensors(path: Path, raw: Any, key: str = "sensors") -> tuple[SensorSpe
     """The ``sensors`` list of a description (or of a sensors file), validated.
 
     Each entry is a mapping ``{type, joint | frame, noise, rate}``; names are
-    checked against the robot later (:class:`parallel_lqr.estimation.Sensors`).
+    checked against the robot later (:class:`parallel_lqr.sensors.Sensors`).
     """
     if raw is None:
         return ()

@@ -10,10 +10,10 @@ import pinocchio as pin
 
 from parallel_lqr.dynamics import EQUILIBRIUM_TOL, dynamics_of
 from parallel_lqr.errors import NotStabilizableError, ParallelLQRError
-from parallel_lqr.estimation import observability
 from parallel_lqr.fixed_point import split_linearization
 from parallel_lqr.idle import find_idle_motions
 from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.observability import observability
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.registry import shipped_robots
 from parallel_lqr.robot import ParallelRobot, load_robot
@@ -34,7 +34,7 @@ def check_report(
     pose:
         Pose name; default the first pose, else the URDF zero configuration.
     sensors:
-        Sensors of the observability test (:func:`parallel_lqr.estimation.sensors_for`;
+        Sensors of the observability test (:func:`parallel_lqr.sensors.sensors_for`;
         default the description's, else encoders on the actuated joints).
     """
     if not isinstance(robot, ParallelRobot):

@@ -40,8 +40,8 @@ doubles a step, 1.3 GB at the cap)."""
 class Estimator(Protocol):
     """What the loop needs from a state estimator (output feedback, LQG).
 
-    :mod:`parallel_lqr.estimation` provides the Kalman filters and the naive
-    forward-kinematics baseline; the loop itself knows only this protocol.
+    :mod:`parallel_lqr.kalman` and :mod:`parallel_lqr.naive` provide the Kalman filters and
+    the naive forward-kinematics baseline; the loop itself knows only this protocol.
     """
 
     name: str

@@ -13,27 +13,21 @@ import scipy.linalg
 from parallel_lqr import load_robot
 from parallel_lqr.cli import main
 from parallel_lqr.description import SensorSpec, load_description, load_sensors
+from parallel_lqr.ekf import ExtendedKalmanFilter
 from parallel_lqr.errors import (
     ControllerError,
     DynamicsError,
     NotObservableError,
     RobotDescriptionError,
 )
-from parallel_lqr.estimation import (
-    ExtendedKalmanFilter,
-    NaiveEstimator,
-    Sensors,
-    SteadyStateKalman,
-    TrajectoryKalman,
-    discretize,
-    encoders,
-    observability,
-    observability_along,
-    sensors_for,
-)
+from parallel_lqr.kalman import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.manifold_filter import discretize
+from parallel_lqr.naive import NaiveEstimator
+from parallel_lqr.observability import observability, observability_along
 from parallel_lqr.plant import PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.sensors import Sensors, encoders, sensors_for
 from parallel_lqr.simulation import SimulationOptions, paper_disturbances, simulate
 from parallel_lqr.tangent import tangent_basis
 from parallel_lqr.trajectory import Trajectory
@@ -411,7 +405,7 @@ def test_the_trajectory_filter_tracks_the_throw_from_two_encoders(five_bar):
 
 
 def test_the_doubling_fallback_finds_scipys_dare_solution(monkeypatch):
-    from parallel_lqr import estimation
+    from parallel_lqr import kalman
 
     rng = np.random.default_rng(0)
     phi = np.eye(3) + 0.01 * rng.standard_normal((3, 3))
@@ -422,5 +416,5 @@ def test_the_doubling_fallback_finds_scipys_dare_solution(monkeypatch):
     def refuse(*args):
         raise ValueError("refused")
 
-    monkeypatch.setattr(estimation.scipy.linalg, "solve_discrete_are", refuse)
-    np.testing.assert_allclose(estimation.filter_dare(phi, c, q, r), expected, rtol=1e-9)
+    monkeypatch.setattr(kalman.scipy.linalg, "solve_discrete_are", refuse)
+    np.testing.assert_allclose(kalman.filter_dare(phi, c, q, r), expected, rtol=1e-9)

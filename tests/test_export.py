@@ -606,8 +606,8 @@ def test_hardware_loop_with_the_estimator_holds_the_five_bar_on_encoders_over_a_
     # law and the same linear filter (LinearKalman) bit for bit, estimates included.
     # Case A's pushes scaled to 2 N: the linear filter's range at the singular pose
     # (docs/export.md: it loses the pose under the paper's 15 N pushes)
-    from parallel_lqr.estimation import SteadyStateKalman
     from parallel_lqr.export import LinearKalman, export_estimator_c
+    from parallel_lqr.kalman import SteadyStateKalman
 
     eq = holding_equilibrium(five_bar, "upright")
     kalman = SteadyStateKalman(five_bar, eq, sensors="actuated")
@@ -653,8 +653,8 @@ def test_hardware_loop_keeps_the_last_command_on_a_nan_state(fixed, tmp_path):
 
 
 def test_hardware_loop_keeps_the_last_estimate_on_a_nan_reading(fixed, five_bar, tmp_path):
-    from parallel_lqr.estimation import SteadyStateKalman
     from parallel_lqr.export import export_estimator_c
+    from parallel_lqr.kalman import SteadyStateKalman
 
     eq = holding_equilibrium(five_bar, "upright")
     kalman = SteadyStateKalman(five_bar, eq, sensors="actuated")

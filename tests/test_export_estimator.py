@@ -20,7 +20,6 @@ import scipy.linalg
 
 from parallel_lqr import load_robot
 from parallel_lqr.errors import ExportError
-from parallel_lqr.estimation import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.export import (
     LinearKalman,
     compile_c,
@@ -29,6 +28,7 @@ from parallel_lqr.export import (
     load_compiled_estimator,
 )
 from parallel_lqr.export.estimator import AFTER_END, BEFORE_START, NOT_FINITE, OK
+from parallel_lqr.kalman import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.trajectory import Trajectory
 from parallel_lqr.trajectory_lqr import TrajectoryLQR
@@ -350,7 +350,7 @@ def test_on_a_ball_joint_robot_the_c_filter_equals_python_and_its_group_ops_pino
 
 
 def test_other_estimators_are_refused(five_bar):
-    from parallel_lqr.estimation import NaiveEstimator
+    from parallel_lqr.naive import NaiveEstimator
 
     with pytest.raises(ExportError, match="cannot export a NaiveEstimator"):
         exported_estimator(NaiveEstimator(five_bar, "actuated"))

@@ -21,9 +21,9 @@ import numpy as np
 from parallel_lqr.bench.harness import Settings, stats, target
 from parallel_lqr.bench.sections import Case
 from parallel_lqr.errors import ParallelLQRError
-from parallel_lqr.estimation import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.export import export_c, export_estimator_c, load_compiled
 from parallel_lqr.export.timing import time_c_estimator, time_c_law, time_python_calls
+from parallel_lqr.kalman import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.trajectory import Trajectory
 from parallel_lqr.trajectory_lqr import TrajectoryLQR

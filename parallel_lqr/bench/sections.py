@@ -29,7 +29,7 @@ from parallel_lqr.bench.references import law_samples, random_states, swing_refe
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import Equilibrium, dynamics_of
 from parallel_lqr.errors import ParallelLQRError
-from parallel_lqr.estimation import SteadyStateKalman, TrajectoryKalman
+from parallel_lqr.kalman import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.plant import PROJECTION_TOL, PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium

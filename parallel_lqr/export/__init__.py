@@ -77,8 +77,8 @@ def export_estimator_c(
     Parameters
     ----------
     estimator:
-        A :class:`~parallel_lqr.estimation.SteadyStateKalman` or
-        :class:`~parallel_lqr.estimation.TrajectoryKalman`.
+        A :class:`~parallel_lqr.kalman.SteadyStateKalman` or
+        :class:`~parallel_lqr.kalman.TrajectoryKalman`.
     folder:
         Output folder; ``<prefix>_estimator.h`` and ``<prefix>_estimator.c`` are written.
     lqr:

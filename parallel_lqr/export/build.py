@@ -399,7 +399,7 @@ def load_compiled_estimator(
     folder:
         The export's folder (only read).
     sensors:
-        A :class:`~parallel_lqr.estimation.Sensors`, to simulate readings in the loop.
+        A :class:`~parallel_lqr.sensors.Sensors`, to simulate readings in the loop.
 
     Raises
     ------

@@ -9,13 +9,15 @@ from typing import Any
 import numpy as np
 
 from parallel_lqr.errors import ControllerError, ExportError
-from parallel_lqr.estimation import ESTIMATORS, SteadyStateKalman, TrajectoryKalman, sensors_for
+from parallel_lqr.estimation import ESTIMATORS
 from parallel_lqr.export.build import CExport, write_c, write_estimator_c
 from parallel_lqr.export.estimator import exported_estimator
 from parallel_lqr.export.law import exported_law
+from parallel_lqr.kalman import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import ParallelRobot
+from parallel_lqr.sensors import sensors_for
 from parallel_lqr.trajectory import Trajectory
 from parallel_lqr.trajectory_lqr import TrajectoryLQR
 from parallel_lqr.version import __version__
@@ -77,7 +79,7 @@ def export_robot(
         How the header names the reference (its file, say).
     sensors:
         Also export the estimator of the LQG loop on these sensors (``"actuated"``,
-        ``"all"``, a sensors file or a :class:`~parallel_lqr.estimation.Sensors`):
+        ``"all"``, a sensors file or a :class:`~parallel_lqr.sensors.Sensors`):
         ``<prefix>_estimator.h`` and ``.c``, the linear counterpart of the
         steady-state filter at the pose or of the trajectory filter along the
         reference (:func:`~parallel_lqr.export.estimator.exported_estimator`).

@@ -1,6 +1,6 @@
 """The linear tangent-space Kalman filter a C export holds, and its Python reference.
 
-The package's filters (:mod:`parallel_lqr.estimation`) predict with the constrained
+The package's filters (:mod:`parallel_lqr.kalman`) predict with the constrained
 dynamics g (RK4) and keep their estimate on the manifold by projection.  Hardware
 code without a dynamics model can run their linear counterpart: the Kalman filter of
 the tangent-space error dynamics around the reference,
@@ -11,7 +11,7 @@ the tangent-space error dynamics around the reference,
     estimate: x_hat = x_ref,k ⊕ U_k e
 
 with the gains L_k of the Python filter (the steady-state DARE gain at a fixed point,
-the forward dual Riccati schedule of :class:`~parallel_lqr.estimation.TrajectoryKalman`
+the forward dual Riccati schedule of :class:`~parallel_lqr.kalman.TrajectoryKalman`
 along a reference), Phi_j and Gamma_j the zero-order-hold discretisation of
 [[A~, U^T G_f F], [0, 0]] and [B~; 0] over one sensor period, C_k = [H U_k, 0] and
 y_ref,k = h(x_ref,k).  :class:`ExportedEstimator` holds these tables;
@@ -30,9 +30,10 @@ import scipy.linalg
 
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import ControllerError, ExportError
-from parallel_lqr.estimation import Sensors, SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.export.law import VECTOR, JointSegment, joint_segments
+from parallel_lqr.kalman import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.linalg import index_order
+from parallel_lqr.sensors import Sensors
 
 OK, BEFORE_START, AFTER_END, NOT_FINITE = 0, 1, 2, 3
 """Return codes of ``plqr_estimator_update`` and ``plqr_estimator_reset``."""
@@ -154,8 +155,8 @@ def exported_estimator(
     Parameters
     ----------
     estimator:
-        A :class:`~parallel_lqr.estimation.SteadyStateKalman` (fixed point) or a
-        :class:`~parallel_lqr.estimation.TrajectoryKalman` (along its reference).
+        A :class:`~parallel_lqr.kalman.SteadyStateKalman` (fixed point) or a
+        :class:`~parallel_lqr.kalman.TrajectoryKalman` (along its reference).
     lqr:
         The :class:`~parallel_lqr.trajectory_lqr.TrajectoryLQR` the trajectory filter reused, if
         any: its B~ along the reference is taken instead of being computed again.

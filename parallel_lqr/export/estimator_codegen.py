@@ -143,7 +143,7 @@ def _header(est: ExportedEstimator, p: str) -> str:
         " *   filter) and safe in a real-time thread.  Compile as C99 (-std=c99; -lm).",
         " *",
         " * What this linear filter gives up against the package's nonlinear filters",
-        " * (parallel_lqr.estimation: SteadyStateKalman and TrajectoryKalman predict with",
+        " * (parallel_lqr.kalman: SteadyStateKalman and TrajectoryKalman predict with",
         " * g, the EKF also relinearises; measured in docs/export.md):",
     ]
     out += [f" *   {line}" for line in GIVES_UP]
