@@ -118,7 +118,10 @@ nav:
       - parallel_lqr.mujoco: api/mujoco.md
       - parallel_lqr.preload: api/preload.md
       - parallel_lqr.planning: api/planning.md
-      - parallel_lqr.cases: api/cases.md
+      - parallel_lqr.pushes: api/pushes.md
+      - parallel_lqr.runs: api/runs.md
+      - parallel_lqr.hold: api/hold.md
+      - parallel_lqr.track: api/track.md
       - parallel_lqr.campaigns: api/campaigns.md
       - parallel_lqr.plotting: api/plotting.md
       - parallel_lqr.report: api/report.md

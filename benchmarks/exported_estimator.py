@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 
 from parallel_lqr import load_robot
-from parallel_lqr.cases import HoldOptions, TrackOptions, hold_run, track_run
 from parallel_lqr.export import export_estimator_c, load_compiled_estimator
+from parallel_lqr.hold import HoldOptions, hold_run
 from parallel_lqr.kalman import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.track import TrackOptions, track_run
 from parallel_lqr.trajectory import Trajectory
 from parallel_lqr.trajectory_lqr import TrajectoryLQR
 

@@ -25,8 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from parallel_lqr.cases import HoldOptions, default_push, hold_run
 from parallel_lqr.errors import ParallelLQRError
+from parallel_lqr.hold import HoldOptions, hold_run
+from parallel_lqr.pushes import default_push
 from parallel_lqr.report import check_report
 from parallel_lqr.robot import load_robot
 

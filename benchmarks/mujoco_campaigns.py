@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from parallel_lqr import load_robot
-from parallel_lqr.cases import HoldOptions, hold_run
+from parallel_lqr.hold import HoldOptions, hold_run
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = ROOT / "robots" / "five_bar" / "five_bar.yaml"

@@ -31,8 +31,8 @@ import numpy as np
 
 from parallel_lqr import load_robot, robot_path
 from parallel_lqr.campaigns import hold_campaign
-from parallel_lqr.cases import HoldOptions
 from parallel_lqr.dynamics import dynamics_of
+from parallel_lqr.hold import HoldOptions
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import recoverable_push
 

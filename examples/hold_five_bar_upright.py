@@ -9,7 +9,7 @@ back after each push. The script saves a Fig. 5-style plot of the joint errors.
     python examples/hold_five_bar_upright.py           # the paper's 30 s run (about 6 s)
     python examples/hold_five_bar_upright.py --quick   # 6 s of simulated time, two pushes
 
-``parallel_lqr.cases.hold_run`` does all of this in one call (it is what
+``parallel_lqr.hold.hold_run`` does all of this in one call (it is what
 ``parallel-lqr stabilize`` runs); the steps are spelled out here.
 """
 
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from parallel_lqr import load_robot
-from parallel_lqr.cases import score_hold
+from parallel_lqr.hold import score_hold
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.plotting import plot_errors, save_figure
 from parallel_lqr.preload import holding_equilibrium

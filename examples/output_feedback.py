@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from parallel_lqr import load_robot
-from parallel_lqr.cases import RECOVERY_TOL, score_hold
+from parallel_lqr.hold import RECOVERY_TOL, score_hold
 from parallel_lqr.kalman import SteadyStateKalman
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.naive import NaiveEstimator

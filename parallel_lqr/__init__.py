@@ -28,8 +28,9 @@ the reference; modules named here that do not exist yet are placed already.
 7. controllers: lqr, trajectory_lqr, ct | simulation: plant, simulation, mujoco
 8. estimators: sensors, observability, manifold_filter, kalman, ekf, naive, estimation
 9. policies: preload | analysis: singularities
-10. applications: planning, cases, campaigns, report, plotting, viewer, demo, bench, export
-11. interface: cli, __main__
+10. applications: planning, report, plotting, viewer, bench, export
+11. test cases: pushes, runs, hold, track, campaigns, demo
+12. interface: cli, __main__
 
 The package itself (this file) re-exports the main entry points and is not a
 layer: no module imports from ``parallel_lqr`` directly.

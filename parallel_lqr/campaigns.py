@@ -21,9 +21,9 @@ Dask tasks cancelled; ``resume=True`` runs only the trials missing from the
 file.  When every trial is in, the file is rewritten in trial order.
 
 Sweeps (``Sweep.parse("mass-scale=0.8:1.2:5")``) are the options of
-:class:`~parallel_lqr.cases.HoldOptions` (case A: ``disturbance-max``,
+:class:`~parallel_lqr.hold.HoldOptions` (case A: ``disturbance-max``,
 ``mass-scale``, ``length-scale``, ``noise``, ``delay``) or of
-:class:`~parallel_lqr.cases.TrackOptions` (case B: ``disturbance-max``).
+:class:`~parallel_lqr.track.TrackOptions` (case B: ``disturbance-max``).
 """
 
 from __future__ import annotations
@@ -46,11 +46,12 @@ from typing import Any
 import numpy as np
 
 from parallel_lqr import arguments
-from parallel_lqr.cases import HoldOptions, TrackOptions, hold_run, track_run
 from parallel_lqr.errors import ParallelLQRError
 from parallel_lqr.files import short
+from parallel_lqr.hold import HoldOptions, hold_run
 from parallel_lqr.joints import unit_label
 from parallel_lqr.robot import ParallelRobot, load_robot
+from parallel_lqr.track import TrackOptions, track_run
 from parallel_lqr.trajectory import Trajectory
 
 __all__ = [

@@ -695,7 +695,7 @@ def _poles(pairs: Any) -> str:
 def _cmd_stabilize(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from parallel_lqr.cases import HoldOptions, hold_run
+    from parallel_lqr.hold import HoldOptions, hold_run
     from parallel_lqr.idle import find_idle_motions
     from parallel_lqr.robot import load_robot
 
@@ -777,8 +777,8 @@ def _cmd_stabilize(args: argparse.Namespace) -> int:
 def _cmd_track(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from parallel_lqr.cases import TrackOptions, track_comparison
     from parallel_lqr.robot import load_robot
+    from parallel_lqr.track import TrackOptions, track_comparison
 
     robot = load_robot(args.robot)
     reference = _reference(robot, args.trajectory)

@@ -12,9 +12,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from parallel_lqr.cases import HoldOptions, TrackOptions, hold_run, track_comparison
 from parallel_lqr.files import check_out_dir, json_text, write_file
+from parallel_lqr.hold import HoldOptions, hold_run
 from parallel_lqr.robot import load_robot
+from parallel_lqr.track import TrackOptions, track_comparison
 from parallel_lqr.trajectory import Trajectory
 
 

@@ -189,7 +189,7 @@ class RobotDescription:
     push:
         The default pushes of ``stabilize`` the YAML gives: ``max_force`` [N],
         ``frame``, ``direction`` (any of them); the others follow the robot's
-        scale (:func:`parallel_lqr.cases.default_push`).
+        scale (:func:`parallel_lqr.pushes.default_push`).
     dialect:
         ``"native"`` or ``"gepetto"``.
     joint_types:

@@ -24,8 +24,9 @@ from parallel_lqr.campaigns import (
     run_campaign,
     summary,
 )
-from parallel_lqr.cases import HoldOptions, TrackOptions
+from parallel_lqr.hold import HoldOptions
 from parallel_lqr.plotting import plot_recovery_map, save_figure
+from parallel_lqr.track import TrackOptions
 
 from .conftest import FIVE_BAR, ROOT
 

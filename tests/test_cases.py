@@ -9,17 +9,9 @@ import numpy as np
 import pytest
 
 from parallel_lqr import ControllerError, Trajectory
-from parallel_lqr.cases import (
-    HoldOptions,
-    HoldReport,
-    TrackOptions,
-    TrackReport,
-    hold_run,
-    score_hold,
-    track_comparison,
-    track_run,
-)
+from parallel_lqr.hold import HoldOptions, HoldReport, hold_run, score_hold
 from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.track import TrackOptions, TrackReport, track_comparison, track_run
 
 from .conftest import FIVE_BAR
 

@@ -39,5 +39,5 @@ def test_architecture_page_lists_every_module_of_the_package(site):
         parts = parts[:-1] if parts[-1] == "__init__" else parts
         if parts:
             assert f"parallel_lqr.{'.'.join(parts)}" in page, parts
-    assert "imports flow downward only" in page and "11 interface" in page
+    assert "imports flow downward only" in page and "12 interface" in page
     assert parallel_lqr.__doc__ and "Layers" in parallel_lqr.__doc__

@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 import parallel_lqr as pl
-from parallel_lqr.cases import HoldOptions, hold_run
 from parallel_lqr.cli import main
 from parallel_lqr.dynamics import EQUILIBRIUM_TOL, dynamics_of
 from parallel_lqr.errors import (
@@ -25,6 +24,7 @@ from parallel_lqr.errors import (
     EquilibriumError,
     NotStabilizableError,
 )
+from parallel_lqr.hold import HoldOptions, hold_run
 from parallel_lqr.report import check_report
 
 from .conftest import FIVE_BAR, make_five_bar_variant

@@ -395,7 +395,7 @@ def test_a_run_with_an_estimator_keeps_its_estimates_through_npz(five_bar, uprig
 
 
 def test_the_trajectory_filter_tracks_the_throw_from_two_encoders(five_bar):
-    from parallel_lqr.cases import TrackOptions, track_run
+    from parallel_lqr.track import TrackOptions, track_run
 
     throw = Trajectory.load(FIVE_BAR.parent / "throw.npz")
     report = track_run(five_bar, throw, TrackOptions(seed=0, sensors="actuated"))

@@ -21,7 +21,6 @@ import pinocchio as pin
 import pytest
 
 from parallel_lqr import ExportError, load_robot
-from parallel_lqr.cases import TrackOptions, track_run
 from parallel_lqr.export import (
     AFTER_END,
     BEFORE_START,
@@ -38,6 +37,7 @@ from parallel_lqr.export.design import export_robot
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.simulation import SimulationOptions, paper_disturbances, simulate
+from parallel_lqr.track import TrackOptions, track_run
 from parallel_lqr.trajectory import Trajectory
 from parallel_lqr.trajectory_lqr import TrajectoryLQR
 

@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 
 from parallel_lqr import NotStabilizableError
-from parallel_lqr.cases import HoldOptions, hold_run
 from parallel_lqr.dynamics import dynamics_of
+from parallel_lqr.hold import HoldOptions, hold_run
 from parallel_lqr.idle import find_idle_motions, idle_velocities, split_tangent
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.preload import holding_equilibrium

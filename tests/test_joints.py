@@ -381,7 +381,7 @@ def test_five_bar_with_a_ball_forearm_has_the_planar_modes_plus_an_idle_spin(pos
 
 def test_ball_robot_records_and_errors_use_tangent_coordinates(coupled, tmp_path):
     """CSV columns match nq + nv; hold errors are |q (-) q0|, not quaternion differences."""
-    from parallel_lqr.cases import joint_errors
+    from parallel_lqr.runs import joint_errors
 
     eq = holding_equilibrium(coupled, "rest")
     lqr = FixedPointLQR(coupled, eq)

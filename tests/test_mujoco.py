@@ -18,10 +18,10 @@ import pytest
 
 from parallel_lqr import load_robot
 from parallel_lqr.campaigns import read_table
-from parallel_lqr.cases import HoldOptions, TrackOptions, hold_run, track_run
 from parallel_lqr.cli import main
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import DynamicsError, MujocoError
+from parallel_lqr.hold import HoldOptions, hold_run
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.mujoco import MujocoModel, MujocoOptions, MujocoPlant, robot_mjcf
 from parallel_lqr.preload import holding_equilibrium
@@ -31,6 +31,7 @@ from parallel_lqr.simulation import (
     paper_disturbances,
     simulate,
 )
+from parallel_lqr.track import TrackOptions, track_run
 from parallel_lqr.trajectory import Trajectory
 
 mujoco = pytest.importorskip("mujoco")

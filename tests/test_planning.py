@@ -428,7 +428,7 @@ def test_joint_range_refuses_a_ball_joint(ball_robot):
 def test_trajectory_lqr_tracks_a_planned_motion_of_a_ball_joint_robot():
     """Plan on the two-ball RSSR, start 0.02 off the reference along the tangent space, and
     track: the error x (-) x0(t) shrinks, on the manifold, with no divergence."""
-    from parallel_lqr.cases import joint_errors
+    from parallel_lqr.runs import joint_errors
     from parallel_lqr.simulation import SimulationOptions, simulate
     from parallel_lqr.trajectory_lqr import TrajectoryLQR
 

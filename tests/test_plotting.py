@@ -10,8 +10,8 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
 from parallel_lqr import load_robot  # noqa: E402
-from parallel_lqr.cases import TrackOptions, track_run, write_track_figure  # noqa: E402
 from parallel_lqr.plotting import joint_colors, plot_case_b  # noqa: E402
+from parallel_lqr.track import TrackOptions, track_run, write_track_figure  # noqa: E402
 from parallel_lqr.trajectory import Trajectory  # noqa: E402
 
 
@@ -80,7 +80,7 @@ def test_write_track_figure_writes_png_and_svg(tmp_path):
 
 
 def test_case_a_figure_keeps_joint_colours_draws_the_limit_and_ct_request(tmp_path):
-    from parallel_lqr.cases import HoldOptions, hold_run
+    from parallel_lqr.hold import HoldOptions, hold_run
     from parallel_lqr.plotting import plot_errors
 
     robot = load_robot("five_bar")

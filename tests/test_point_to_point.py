@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from parallel_lqr import load_robot, planning
-from parallel_lqr.cases import TrackOptions, track_run
 from parallel_lqr.cli import main
 from parallel_lqr.errors import PlanningError, TrajectoryError
+from parallel_lqr.track import TrackOptions, track_run
 from parallel_lqr.trajectory import Trajectory
 
 

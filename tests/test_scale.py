@@ -12,9 +12,10 @@ import pytest
 import yaml
 
 from parallel_lqr import ControllerError, RobotDescriptionError, load_robot
-from parallel_lqr.cases import HoldOptions, default_push, hold_run, horizontal_push_direction
+from parallel_lqr.hold import HoldOptions, hold_run
 from parallel_lqr.lqr import sampled_fixed_point_lqr
 from parallel_lqr.preload import holding_equilibrium
+from parallel_lqr.pushes import default_push, horizontal_push_direction
 from parallel_lqr.scale import RobotScale, robot_scale, scaled_push, scaled_weights
 from parallel_lqr.weights import default_weights
 

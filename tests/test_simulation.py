@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from parallel_lqr import SimulationDiverged
-from parallel_lqr.cases import HoldOptions, hold_run
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.dynamics import dynamics_of
+from parallel_lqr.hold import HoldOptions, hold_run
 from parallel_lqr.lqr import FixedPointLQR
 from parallel_lqr.plant import PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
