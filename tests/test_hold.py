@@ -1,4 +1,4 @@
-"""Test cases A and B as typed records, with the files they write."""
+"""Test case A as a typed record, with the files it writes, and its recovery criteria."""
 
 from __future__ import annotations
 
@@ -8,20 +8,8 @@ import re
 import numpy as np
 import pytest
 
-from parallel_lqr import ControllerError, Trajectory
 from parallel_lqr.hold import HoldOptions, HoldReport, hold_run, score_hold
 from parallel_lqr.preload import holding_equilibrium
-from parallel_lqr.track import TrackOptions, TrackReport, track_comparison, track_run
-
-from .conftest import FIVE_BAR
-
-
-@pytest.fixture(scope="module")
-def short_throw():
-    """The first 0.4 s of the stored throw (through no singularity: quick to track)."""
-    throw = Trajectory.load(FIVE_BAR.parent / "throw.npz")
-    keep = throw.times <= 0.4
-    return Trajectory(throw.times[keep], throw.states[keep], throw.actions[keep])
 
 
 def test_hold_run_returns_a_typed_report_whose_dict_is_the_commands_json(five_bar, tmp_path):
@@ -61,26 +49,6 @@ def test_a_run_that_is_not_recovered_says_why(five_bar):
     lost = hold_run(five_bar, HoldOptions(duration=4.0, max_force=200.0))
     assert lost.shortfall == f"diverged at {lost.diverged_at:.3f} s"
     assert hold_run(five_bar, HoldOptions(duration=3.0)).shortfall is None
-
-
-def test_track_run_and_the_comparison_write_records_figure_and_json(
-    five_bar, short_throw, tmp_path
-):
-    report = track_run(five_bar, short_throw, TrackOptions(), tmp_path, stem="b")
-    assert isinstance(report, TrackReport) and report.tracked and report.controller == "lqr"
-    assert [p.name for p in report.files] == ["b.npz", "b.csv"]
-    summary = track_comparison(five_bar, short_throw, ["lqr", "ct"], TrackOptions(), tmp_path / "c")
-    assert set(summary) == {"lqr", "ct", "figures"}
-    assert summary["lqr"]["max_error"] == pytest.approx(report.max_error)
-    assert json.loads((tmp_path / "c" / "track.json").read_text())["ct"]["controller"] == "ct"
-    assert {p.split("/")[-1] for p in summary["figures"]} == {"track.png", "track.svg"}
-
-
-def test_an_unknown_controller_is_refused_with_the_choices(five_bar, short_throw):
-    with pytest.raises(ControllerError, match="controller must be one of lqr, ct, got 'pid'"):
-        hold_run(five_bar, HoldOptions(controller="pid"))
-    with pytest.raises(ControllerError, match="got 'pid'"):
-        track_run(five_bar, short_throw, TrackOptions(controller="pid"))
 
 
 def test_errors_by_unit_cover_the_joints_the_recovery_counts(rssr_skew):
