@@ -389,13 +389,13 @@ int main(void)
 
 
 def test_c_difference_and_interpolation_equal_pinocchio_on_lie_group_joints(tmp_path):
-    from parallel_lqr.export.codegen import _QUAT, _QUAT_INTERPOLATE
+    from parallel_lqr.export.codegen import _QUAT, _QUAT_INTEGRATE, _QUAT_INTERPOLATE
 
     pin.seed(5)  # Pinocchio's random models and configurations, reproducible
     model = _lie_model()
     segments = joint_segments(model)
     assert {s.kind for s in segments} == {"vector", "spherical"}
-    helpers = (_QUAT + _QUAT_INTERPOLATE).format(p="lie")
+    helpers = (_QUAT + _QUAT_INTEGRATE + _QUAT_INTERPOLATE).format(p="lie")
     source = _DIFF_MAIN % {
         "helpers": helpers,
         "body": difference_code(segments, model.nq, model.nv, "lie"),

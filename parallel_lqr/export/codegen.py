@@ -163,29 +163,15 @@ static void {p}_quaternion_difference(const double *a, const double *b, double *
 
 _QUAT_INTERPOLATE = """
 /* Pinocchio's SO(3) interpolation: a (+) w (b (-) a) = a * exp3(w log3(conj(a) b)),
- * then its first-order renormalisation of the product. */
+ * integrated as {p}_quaternion_integrate does. */
 static void {p}_quaternion_interpolate(const double *a, const double *b, double w, double *out)
 {{
-    double d[3], n, s, ex, ey, ez, ew, k;
+    double d[3];
     {p}_quaternion_difference(a, b, d);
     d[0] *= w;
     d[1] *= w;
     d[2] *= w;
-    n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    s = n > 0.0 ? sin(0.5 * n) / n : 0.5;
-    ex = s * d[0];
-    ey = s * d[1];
-    ez = s * d[2];
-    ew = cos(0.5 * n);
-    out[0] = a[3] * ex + ew * a[0] + (a[1] * ez - a[2] * ey);
-    out[1] = a[3] * ey + ew * a[1] + (a[2] * ex - a[0] * ez);
-    out[2] = a[3] * ez + ew * a[2] + (a[0] * ey - a[1] * ex);
-    out[3] = a[3] * ew - (a[0] * ex + a[1] * ey + a[2] * ez);
-    k = 0.5 * (3.0 - (out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]));
-    out[0] *= k;
-    out[1] *= k;
-    out[2] *= k;
-    out[3] *= k;
+    {p}_quaternion_integrate(a, d, out);
 }}
 """
 
@@ -385,7 +371,7 @@ def _source(law: ExportedLaw, p: str) -> str:
     if SPHERICAL in kinds:
         out.append(_QUAT.format(p=p))
         if trajectory:
-            out.append(_QUAT_INTERPOLATE.format(p=p))
+            out += [_QUAT_INTEGRATE.format(p=p), _QUAT_INTERPOLATE.format(p=p)]
     out += [
         f"static int {p}_all_finite(const double *x, int n)",
         "{",
