@@ -50,9 +50,9 @@ def test_passing_the_urdf_says_to_pass_the_yaml(capsys):
 
 
 def test_every_command_help_has_a_description_and_an_example(capsys):
-    from parallel_lqr.cli import _parser
+    from parallel_lqr.cli.parser import make_parser
 
-    sub = next(a for a in _parser()._actions if a.dest == "==SUPPRESS==" or a.choices)
+    sub = next(a for a in make_parser()._actions if a.dest == "==SUPPRESS==" or a.choices)
     for name, command in sub.choices.items():
         assert command.description, f"{name} has no description"
         assert command.epilog and "example: parallel-lqr" in command.epilog, name
@@ -68,9 +68,10 @@ def test_stabilize_and_track_metavars_carry_units_and_defaults(capsys):
 
 
 def test_pole_parts_at_rounding_level_print_as_zero():
-    from parallel_lqr.cli import _poles
+    from parallel_lqr.cli.output import format_poles
 
     assert (
-        _poles([(-2.34e-14, -20.6), (-21.9, 0.0), (-5.17, 13.7)]) == "0-20.6j, -21.9, -5.17+13.7j"
+        format_poles([(-2.34e-14, -20.6), (-21.9, 0.0), (-5.17, 13.7)])
+        == "0-20.6j, -21.9, -5.17+13.7j"
     )
-    assert _poles([(1e-3, 1e-13)]) == "0.001"
+    assert format_poles([(1e-3, 1e-13)]) == "0.001"

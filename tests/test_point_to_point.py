@@ -164,10 +164,10 @@ def test_delta_plan_to_an_end_effector_point_is_tracked_by_the_lqr_under_pushes(
 
 @pytest.mark.parametrize("name", ["four_bar", "rrr_3", "delta", "two_rpr"])
 def test_every_shipped_robot_has_a_planned_reference_track_finds_by_default(name, tmp_path):
-    from parallel_lqr.cli import _default_reference
+    from parallel_lqr.cli.plans import default_reference
 
     robot = load_robot(name)
-    path = _default_reference(robot)
+    path = default_reference(robot)
     assert path.name in ("throw.npz", "plan.npz")
     reference = Trajectory.load(path, nx=robot.nx, nu=robot.nu)
     assert reference.meta["success"]
@@ -196,10 +196,10 @@ singularity within its joint limits, none where it has not (robots/make_plans.py
 
 @pytest.fixture(scope="module", params=sorted(CROSSINGS))
 def shipped_plan(request):
-    from parallel_lqr.cli import _default_reference
+    from parallel_lqr.cli.plans import default_reference
 
     robot = load_robot(request.param)
-    reference = Trajectory.load(_default_reference(robot), nx=robot.nx, nu=robot.nu)
+    reference = Trajectory.load(default_reference(robot), nx=robot.nx, nu=robot.nu)
     return robot, reference
 
 
@@ -228,10 +228,10 @@ def test_each_shipped_plan_is_tracked_by_the_lqr_under_the_default_pushes(shippe
 
 @pytest.mark.parametrize("name", ["rrr_3", "two_rpr"])
 def test_computed_torque_diverges_at_the_crossing_the_lqr_tracks_through(name):
-    from parallel_lqr.cli import _default_reference
+    from parallel_lqr.cli.plans import default_reference
 
     robot = load_robot(name)
-    reference = Trajectory.load(_default_reference(robot), nx=robot.nx, nu=robot.nu)
+    reference = Trajectory.load(default_reference(robot), nx=robot.nx, nu=robot.nu)
     (crossing,) = planning.singularity_crossings(robot, reference)
     # the paper's case B pushes, stated: the figures below were measured with them
     lqr = track_run(robot, reference, TrackOptions(seed=0, max_force=10.0))
