@@ -24,12 +24,12 @@ from parallel_lqr.estimation import make_estimator
 from parallel_lqr.idle import idle_joint_mask
 from parallel_lqr.joints import unit_label
 from parallel_lqr.lqr import sampled_fixed_point_lqr
-from parallel_lqr.mujoco import MujocoOptions
 from parallel_lqr.plant import Plant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.pushes import default_push
 from parallel_lqr.robot import ParallelRobot
 from parallel_lqr.runs import (
+    RunOptions,
     RunReport,
     by_unit_fields,
     check_controller,
@@ -63,8 +63,12 @@ judged against the closed loop's own rest state rather than the pose."""
 
 
 @dataclass(frozen=True)
-class HoldOptions:
+class HoldOptions(RunOptions):
     """Settings of test case A (paper Section VI-A); the defaults reproduce it.
+
+    Besides those of :class:`~parallel_lqr.runs.RunOptions` (seed, push
+    width, rate, controller, plant, MuJoCo settings, joint limits, sensors,
+    estimator), with pushes of 0.2 s saturated at the URDF effort limits:
 
     Attributes
     ----------
@@ -72,8 +76,6 @@ class HoldOptions:
         Pose to hold (default ``upright`` if the robot has it, else its first).
     duration:
         Run length [s].
-    seed:
-        Seed of the push magnitudes.
     max_force:
         Pushes are drawn from U(-max_force, 0) [N]; ``None``: the robot's
         default (:func:`default_push`).
@@ -83,14 +85,8 @@ class HoldOptions:
     push_direction:
         Direction of the pushes (normalised); ``None``: the YAML's
         ``push.direction``, else :func:`horizontal_push_direction`.
-    period, width:
-        One push every ``period`` s lasting ``width`` s.
-    rate:
-        Controller rate [Hz].
-    controller:
-        ``"lqr"`` (tangent-space fixed-point LQR) or ``"ct"`` (computed torque).
-    effort_limit:
-        Saturate at the URDF effort limits.
+    period:
+        One push every ``period`` s.
     limit_factor:
         If set, saturate instead at this multiple of the holding torque |u0|.
     mass_scale:
@@ -101,44 +97,20 @@ class HoldOptions:
         Measurement noise on q [rad] (full-state feedback).
     delay:
         Control delay [periods].
-    plant:
-        ``"pinocchio"`` (the package's plant) or ``"mujoco"``.
-    mujoco:
-        MuJoCo settings (joint friction, armature, actuator delay, softness)
-        when ``plant`` is ``"mujoco"``; they travel with campaign trials.
-    joint_limits:
-        URDF position limits in the run: ``"report"``, ``"stop"`` or
-        ``"ignore"`` (:class:`~parallel_lqr.simulation.SimulationOptions`).
-    sensors:
-        Output feedback (LQG): ``"actuated"``, ``"all"`` or a sensors file
-        (:func:`parallel_lqr.sensors.sensors_for`); None feeds back the
-        full state.
-    estimator:
-        ``"kalman"`` (the tangent-space steady-state filter) or ``"naive"``
-        (forward kinematics); used with ``sensors``.
     """
 
+    width: float = 0.2
+    effort_limit: bool = True
     pose: str | None = None
     duration: float = 30.0
-    seed: int = 0
-    max_force: float | None = None
     push_frame: str | None = None
     push_direction: tuple[float, float, float] | None = None
     period: float = 3.0
-    width: float = 0.2
-    rate: float = 1000.0
-    controller: str = "lqr"
-    effort_limit: bool = True
     limit_factor: float | None = None
     mass_scale: float = 1.0
     length_scale: float = 1.0
     noise: float = 0.0
     delay: int = 0
-    plant: str = "pinocchio"
-    mujoco: MujocoOptions = MujocoOptions()
-    joint_limits: str = "report"
-    sensors: str | None = None
-    estimator: str = "kalman"
 
 
 @dataclass(frozen=True)

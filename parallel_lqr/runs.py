@@ -1,6 +1,7 @@
 """What the runs of both test cases share.
 
-The controllers and plants a case runs (:func:`make_plant`), the effort check
+The settings both cases take (:class:`RunOptions`), the controllers and
+plants a case runs (:func:`make_plant`), the effort check
 made up front (:func:`check_effort`), the errors and actions by unit and the
 estimation errors a report carries, the reports' common base
 (:class:`RunReport`), and the files a run keeps, also when it is stopped
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +37,55 @@ CONTROLLERS = ("lqr", "ct")
 
 PLANTS = ("pinocchio", "mujoco")
 """Plants a case can run on: the package's own, or MuJoCo (:mod:`parallel_lqr.mujoco`)."""
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """The settings both test cases take (:class:`~parallel_lqr.hold.HoldOptions`,
+    :class:`~parallel_lqr.track.TrackOptions` add their own).
+
+    Attributes
+    ----------
+    seed:
+        Seed of the push magnitudes.
+    max_force:
+        Largest push magnitude [N]; ``None``: the robot's default for the case.
+    width:
+        Push duration [s].
+    rate:
+        Controller rate [Hz].
+    controller:
+        ``"lqr"`` (the tangent-space LQR of the case) or ``"ct"`` (computed torque).
+    effort_limit:
+        Saturate at the URDF effort limits.
+    plant:
+        ``"pinocchio"`` (the package's plant) or ``"mujoco"``.
+    mujoco:
+        MuJoCo settings (joint friction, armature, actuator delay, softness)
+        when ``plant`` is ``"mujoco"``; they travel with campaign trials.
+    joint_limits:
+        URDF position limits in the run: ``"report"``, ``"stop"`` or
+        ``"ignore"`` (:class:`~parallel_lqr.simulation.SimulationOptions`).
+    sensors:
+        Output feedback (LQG): ``"actuated"``, ``"all"`` or a sensors file
+        (:func:`parallel_lqr.sensors.sensors_for`); None feeds back the
+        full state.
+    estimator:
+        ``"kalman"`` (the tangent-space Kalman filter of the case) or ``"naive"``
+        (forward kinematics); used with ``sensors``.
+    """
+
+    seed: int = 0
+    max_force: float | None = None
+    width: float = 0.1
+    rate: float = 1000.0
+    controller: str = "lqr"
+    effort_limit: bool = False
+    plant: str = "pinocchio"
+    mujoco: MujocoOptions = MujocoOptions()
+    joint_limits: str = "report"
+    sensors: str | None = None
+    estimator: str = "kalman"
 
 
 def make_plant(

@@ -20,10 +20,10 @@ import numpy as np
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.estimation import make_estimator
 from parallel_lqr.files import check_out_dir, check_output, json_text, write_file
-from parallel_lqr.mujoco import MujocoOptions
 from parallel_lqr.pushes import default_track_push
 from parallel_lqr.robot import ParallelRobot
 from parallel_lqr.runs import (
+    RunOptions,
     RunReport,
     by_unit_fields,
     check_controller,
@@ -45,51 +45,27 @@ TRACK_TOL = 1e-2
 
 
 @dataclass(frozen=True)
-class TrackOptions:
+class TrackOptions(RunOptions):
     """Settings of test case B (paper Section VI-B); the defaults reproduce it.
+
+    Those of :class:`~parallel_lqr.runs.RunOptions`, with:
 
     Attributes
     ----------
-    seed:
-        Seed of the push magnitudes.
     max_force:
         Push magnitudes ~ U(-max_force, max_force) [N], horizontal at the end effector;
         ``None``: :func:`default_track_push`, the paper's 10 N on the five-bar and as
         much relative to the robot's case-A push on another robot.
-    width:
-        Push duration [s].
-    rate:
-        Controller rate [Hz].
     effort_limit:
-        Saturate at the URDF effort limits.  Off by default, as in the paper,
-        whose computed-torque controller "produces unbounded torques" at the
-        singularity; the LQR never comes near the limits on this task.  When
-        on, a reference whose actions exceed the limits is refused up front.
-    controller:
-        ``"lqr"`` (tangent-space trajectory LQR) or ``"ct"`` (computed torque).
-    plant:
-        ``"pinocchio"`` (the package's plant) or ``"mujoco"``.
-    mujoco:
-        MuJoCo settings when ``plant`` is ``"mujoco"``; MuJoCo clamps at the
-        effort limits only with ``effort_limit``.
-    joint_limits:
-        URDF position limits in the run: ``"report"``, ``"stop"`` or ``"ignore"``.
+        Off by default, as in the paper, whose computed-torque controller
+        "produces unbounded torques" at the singularity; the LQR never comes
+        near the limits on this task.  When on, a reference whose actions
+        exceed the limits is refused up front; MuJoCo clamps at the effort
+        limits only then.
     sensors, estimator:
-        Output feedback, as in :class:`HoldOptions` (the Kalman filter is the
-        time-varying one along the reference).
+        As in :class:`~parallel_lqr.runs.RunOptions`; the Kalman filter is the
+        time-varying one along the reference.
     """
-
-    seed: int = 0
-    max_force: float | None = None
-    width: float = 0.1
-    rate: float = 1000.0
-    effort_limit: bool = False
-    controller: str = "lqr"
-    plant: str = "pinocchio"
-    mujoco: MujocoOptions = MujocoOptions()
-    joint_limits: str = "report"
-    sensors: str | None = None
-    estimator: str = "kalman"
 
 
 @dataclass(frozen=True)
