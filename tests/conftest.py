@@ -16,6 +16,8 @@ import pytest
 import yaml
 
 from parallel_lqr import ParallelRobot, load_robot, robot_path
+from parallel_lqr.dynamics import Equilibrium
+from parallel_lqr.preload import holding_equilibrium
 
 from .helpers import CHROMEDRIVER, CHROMIUM, CHROMIUM_FLAGS
 
@@ -63,6 +65,12 @@ def browser() -> Iterator[Any]:
 @pytest.fixture(scope="session")
 def five_bar() -> ParallelRobot:
     return load_robot(FIVE_BAR)
+
+
+@pytest.fixture(scope="session")
+def upright(five_bar) -> Equilibrium:
+    """The five-bar's holding equilibrium at its singular pose ``upright``."""
+    return holding_equilibrium(five_bar, "upright")
 
 
 def _link(name: str, mass: float, com: tuple[float, float, float]) -> str:

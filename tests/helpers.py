@@ -14,6 +14,9 @@ from typing import Any
 import numpy as np
 
 from parallel_lqr.linalg import null_space
+from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.plant import PinocchioPlant
+from parallel_lqr.tangent import tangent_basis
 
 
 def random_state(robot, rng, spread=0.05):
@@ -24,6 +27,30 @@ def random_state(robot, rng, spread=0.05):
         robot.nv - robot.constraint_rank
     )
     return np.concatenate([q, v])
+
+
+def lqr_states(robot, eq, x0, steps, dt=1e-3):
+    """States and actions of the plant under the fixed-point LQR acting on the true state."""
+    law = FixedPointLQR(robot, eq)
+    plant = PinocchioPlant(robot)
+    x = plant.reset(x0)
+    out = [x]
+    actions = []
+    for _ in range(steps):
+        u = law(x)
+        x = plant.project(plant.step(u, {}, dt))
+        out.append(x)
+        actions.append(u)
+    return out, actions
+
+
+def perturbed_state(robot, x, scale, seed=0):
+    """``x`` moved along a random tangent vector (``scale`` per basis column), back on X."""
+    rng = np.random.default_rng(seed)
+    basis = tangent_basis(robot.state_constraint_jacobian(x))
+    return robot.project_state(
+        robot.state_integrate(x, basis @ (scale * rng.standard_normal(basis.shape[1])))
+    )
 
 
 def fd4(f, x, directions, h=1e-3):
