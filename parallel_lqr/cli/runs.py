@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from typing import Any
 
 from parallel_lqr.cli.output import (
@@ -129,49 +130,31 @@ def cmd_stabilize(args: argparse.Namespace) -> int:
         check_output(args.html, "animation (--html)")
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     reports: dict[str, Any] = {}
+    options = HoldOptions(
+        pose=args.pose,
+        duration=args.duration,
+        seed=args.seed,
+        max_force=args.disturbance_max,
+        push_frame=args.push_frame,
+        push_direction=None if args.push_direction is None else tuple(args.push_direction),
+        rate=args.rate,
+        effort_limit=not args.no_effort_limit,
+        mass_scale=args.mass_scale,
+        length_scale=args.length_scale,
+        noise=args.noise,
+        delay=args.delay,
+        plant=args.plant,
+        mujoco=mujoco_options(args),
+        joint_limits="stop" if args.stop_at_joint_limits else "report",
+        sensors=args.sensors,
+        estimator=args.estimator,
+    )
     if args.trials:
-        options = HoldOptions(
-            pose=args.pose,
-            duration=args.duration,
-            seed=args.seed,
-            max_force=args.disturbance_max,
-            push_frame=args.push_frame,
-            push_direction=None if args.push_direction is None else tuple(args.push_direction),
-            rate=args.rate,
-            effort_limit=not args.no_effort_limit,
-            mass_scale=args.mass_scale,
-            length_scale=args.length_scale,
-            noise=args.noise,
-            delay=args.delay,
-            plant=args.plant,
-            mujoco=mujoco_options(args),
-            sensors=args.sensors,
-            estimator=args.estimator,
-        )
         return _campaign(args, "hold", options, controllers, out, None, "stabilize.json")
     for name in controllers:
-        options = HoldOptions(
-            pose=args.pose,
-            duration=args.duration,
-            seed=args.seed,
-            max_force=args.disturbance_max,
-            push_frame=args.push_frame,
-            push_direction=None if args.push_direction is None else tuple(args.push_direction),
-            rate=args.rate,
-            controller=name,
-            effort_limit=not args.no_effort_limit,
-            mass_scale=args.mass_scale,
-            length_scale=args.length_scale,
-            noise=args.noise,
-            delay=args.delay,
-            plant=args.plant,
-            mujoco=mujoco_options(args),
-            joint_limits="stop" if args.stop_at_joint_limits else "report",
-            sensors=args.sensors,
-            estimator=args.estimator,
-        )
         html = args.html if name == controllers[0] else None
-        report = hold_run(robot, options, out, html=html, progress=not args.json)
+        run = replace(options, controller=name)
+        report = hold_run(robot, run, out, html=html, progress=not args.json)
         reports[name] = report.to_dict()
     summary = dict(reports[controllers[0]])
     if len(controllers) > 1:
