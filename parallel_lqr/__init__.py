@@ -23,7 +23,7 @@ the reference; modules named here that do not exist yet are placed already.
 2. numerics: linalg, integration, records, assembly
 3. description: description, urdf, joints, sdf, registry, trajectory
 4. robot: robot, tangent, scale, idle
-5. dynamics: dynamics, settle
+5. dynamics: native, dynamics, settle
 6. LQR problem: weights, stabilizability, fixed_point
 7. controllers: lqr, trajectory_lqr, ct | simulation: plant, simulation, mujoco
 8. estimators: sensors, observability, manifold_filter, kalman, ekf, naive, estimation

@@ -43,6 +43,7 @@ from scipy.linalg.lapack import dsysv as _sysv
 
 from parallel_lqr.errors import DynamicsError, EquilibriumError, ParallelLQRError
 from parallel_lqr.linalg import numerical_rank
+from parallel_lqr.native import native_core
 from parallel_lqr.robot import LOCAL, LWA
 
 if TYPE_CHECKING:
@@ -216,9 +217,25 @@ class ConstrainedDynamics:
     baumgarte:
         Gains (alpha [1/s], beta [1/s]) of Baumgarte stabilisation; (0, 0),
         the default, gives the exact vector field.
+    native:
+        Evaluate g (exact vector field) in the native core
+        (:mod:`parallel_lqr.native`, the same doubles as the Python path): True
+        requires it, False never uses it, None (default) uses it when it can be
+        built (``PARALLEL_LQR_NATIVE=0`` turns it off).
+
+    Attributes
+    ----------
+    native:
+        The robot's :class:`~parallel_lqr.native.NativeCore`, or None on the Python path.
     """
 
-    def __init__(self, robot: ParallelRobot, baumgarte: tuple[float, float] = (0.0, 0.0)) -> None:
+    def __init__(
+        self,
+        robot: ParallelRobot,
+        baumgarte: tuple[float, float] = (0.0, 0.0),
+        *,
+        native: bool | None = None,
+    ) -> None:
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
@@ -289,6 +306,7 @@ class ConstrainedDynamics:
         self._exact = baumgarte == (0.0, 0.0)
         self._n = n
         self._fused_setup()
+        self.native = native_core(robot, self._proximal, required=native) if self._exact else None
         if self._exact:
             # g is the inner loop of every integrator: bound once to a closure whose
             # common case (checked arrays, no wrenches) is a dozen Python operations
@@ -348,7 +366,43 @@ class ConstrainedDynamics:
             return concatenate((v, a))
 
         g.__doc__ = ConstrainedDynamics.g.__doc__
-        return g
+        if self.native is None:
+            return g
+        python_g = g
+        core = self.native
+        native_g, handle, buffer, doubles = (
+            core.lib.plq_g,
+            core.handle,
+            core.ffi.from_buffer,
+            core.doubles,
+        )
+        f8, empty, ndx = np.dtype(np.float64), np.empty, 2 * self._n
+
+        def g_native(x: np.ndarray, u: np.ndarray, external: External = None) -> np.ndarray:
+            # the native core reads float64 buffers: anything else takes the Python path
+            if (
+                external
+                or type(x) is not ndarray
+                or type(u) is not ndarray
+                or x.shape != x_shape
+                or u.shape != u_shape
+                or x.dtype is not f8
+                or u.dtype is not f8
+            ):
+                return python_g(x, u, external)
+            out = empty(ndx)
+            try:
+                code = native_g(
+                    handle, buffer(doubles, x), buffer(doubles, u), buffer(doubles, out)
+                )
+            except ValueError:  # not C-contiguous
+                return python_g(x, u, external)
+            if code:  # not converged: the Python path's fallbacks
+                return general(x, u, external)
+            return out
+
+        g_native.__doc__ = ConstrainedDynamics.g.__doc__
+        return g_native
 
     def _g_general(self, x: np.ndarray, u: np.ndarray, external: External) -> np.ndarray:
         """g with external wrenches or Baumgarte terms (checked x and u)."""
@@ -360,7 +414,10 @@ class ConstrainedDynamics:
         tau[self._actuated] = u
         model, data, models, datas, settings = self._cd_args
         for fid, w in self._wrenches(external):
-            tau = tau + pin.computeFrameJacobian(model, data, q, fid, LWA).T @ w
+            # J^T w summed over the rows of J in order (not BLAS's order): the native
+            # core repeats these roundings
+            jac = pin.computeFrameJacobian(model, data, q, fid, LWA)
+            tau = tau + (jac * w[:, None]).sum(axis=0)
         a = constraintDynamics(model, data, q, v, tau, models, datas, settings)
         if settings.iter >= self._max_iter:
             return self.forward(x, u, external).xdot
@@ -401,6 +458,16 @@ class ConstrainedDynamics:
         tau = np.zeros(self.model.nv)
         held = [np.zeros(self.robot.nu)]
         nq, shape, g = self._nq, self._x_shape, self.g
+        if self.native is not None:  # g itself is the native core's: one call per stage
+            check = self._check_u
+
+            def hold_native(u: np.ndarray) -> None:
+                held[0] = check(u)
+
+            def f_native(_t: float, x: np.ndarray) -> np.ndarray:
+                return g(x, held[0])
+
+            return f_native, hold_native
         actuated, check = self._actuated_fast, self._check_u
         model, data, models, datas, settings = self._cd_args
         max_iter, solve, concatenate = self._max_iter, constraintDynamics, np.concatenate

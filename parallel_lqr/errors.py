@@ -199,6 +199,28 @@ class ExportError(ParallelLQRError, RuntimeError):
     missing or failing C compiler, a directory that is not an export)."""
 
 
+class NativeCoreError(ParallelLQRError, RuntimeError):
+    """The native core (:mod:`parallel_lqr.native`) cannot be built or loaded.
+
+    Attributes
+    ----------
+    cause:
+        What failed (no C++ compiler, a compile error, missing headers).
+    fix:
+        What to do about it.
+    """
+
+    def __init__(self, cause: str, fix: str) -> None:
+        self.cause = cause
+        self.fix = fix
+        super().__init__(f"the native core is unavailable: {cause}; {fix}")
+
+
+class NativeCoreWarning(UserWarning):
+    """The native core could not be built: the package runs on its Python path
+    (the same results, slower).  The message names the cause and the fix."""
+
+
 class MujocoError(ParallelLQRError, ValueError):
     """A robot cannot be taken into MuJoCo as asked (missing extra, unsupported feature)."""
 

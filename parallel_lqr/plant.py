@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from parallel_lqr.dynamics import External, dynamics_of
+from parallel_lqr.dynamics import ConstrainedDynamics, External, dynamics_of
 from parallel_lqr.errors import DynamicsError
 from parallel_lqr.integration import rk4_step
 
@@ -86,10 +86,17 @@ class PinocchioPlant:
         parameters for model-error studies (e.g. :meth:`ParallelRobot.scaled`).
     substeps:
         RK4 steps per :meth:`step` call (per control period).
+    native:
+        Step in the native core (:mod:`parallel_lqr.native`: the same states,
+        bit for bit, several times faster): None (default) when it can be built,
+        True to require it, False for the Python path (the reference).
 
     Notes
     -----
-    After each period the state is projected back onto the manifold
+    With the native core, a period (external wrenches included) is one C++ call
+    that also returns the state's drift, equal to :meth:`ParallelRobot.drift` to
+    rounding (1e-14 relative or 1e-18 absolute).  After each period the state is
+    projected back onto the manifold
     (Gauss-Newton on Phi, then v onto null(J)) when its drift exceeds
     :data:`PROJECTION_TOL`; the drift before projection is what
     :meth:`residual` reports.
@@ -97,18 +104,24 @@ class PinocchioPlant:
 
     name = "pinocchio"
 
-    def __init__(self, robot: ParallelRobot, *, substeps: int = 1) -> None:
+    def __init__(
+        self, robot: ParallelRobot, *, substeps: int = 1, native: bool | None = None
+    ) -> None:
         if int(substeps) != substeps or substeps < 1:
             raise DynamicsError(f"substeps must be a positive integer, got {substeps}")
         self.robot = robot
         self.substeps = int(substeps)
-        self._dyn = dynamics_of(robot)
+        self._dyn = (
+            dynamics_of(robot) if native is None else ConstrainedDynamics(robot, native=native)
+        )
         # the RK4 stages move along the manifold: Pinocchio's integrate for ball joints
         self._add = robot.state_integrate if robot.nq != robot.nv else None
         self._x = np.zeros(robot.nx)
         self._checked: tuple[np.ndarray | None, float] = (None, 0.0)
         # one field for the whole run, its action set at each period (no wrenches)
         self._held = self._dyn.held_field()
+        # the whole period in C++ (the same doubles), and its drift in the same call
+        self._native = self._dyn.native
 
     @property
     def settings(self) -> dict[str, Any]:
@@ -124,6 +137,16 @@ class PinocchioPlant:
         return self._x
 
     def step(self, u: np.ndarray, external: External, h: float) -> np.ndarray:
+        native = self._native
+        if native is not None:
+            u = self._dyn._check_u(u)
+            wrenches = self._dyn._wrenches(external) if external else []
+            done = native.step(self._x, u, wrenches, h, self.substeps)
+            if done is not None:  # else a stage did not converge: the Python path redoes it
+                x, drift = done
+                self._x = x
+                self._checked = (x, drift)
+                return x
         x, hs = self._x, h / self.substeps
         for _ in range(self.substeps):
             x = self.integrate(x, u, external, hs)
@@ -140,6 +163,9 @@ class PinocchioPlant:
         return rk4_step(f, 0.0, x, h, self._add)
 
     def residual(self, x: np.ndarray) -> float:
+        last, value = self._checked
+        if last is x:  # the drift the native step computed with x
+            return value
         value = self.robot.drift(x)
         self._checked = (x, value)
         return value
