@@ -307,6 +307,10 @@ class ConstrainedDynamics:
         self._n = n
         self._fused_setup()
         self.native = native_core(robot, self._proximal, required=native) if self._exact else None
+        # the fused derivative in the native core (derivatives.cpp), where it is fused here
+        self._native_derivatives = (
+            self._bound_native_derivatives() if self.native is not None and self._fused else None
+        )
         if self._exact:
             # g is the inner loop of every integrator: bound once to a closure whose
             # common case (checked arrays, no wrenches) is a dozen Python operations
@@ -583,7 +587,8 @@ class ConstrainedDynamics:
         """Exact g, g_x and g_u at (x, u) (see the module docstring).
 
         Without Baumgarte terms this is the fused evaluation of
-        :meth:`_derivatives_fused` (about ten Pinocchio calls); the KKT
+        :meth:`_derivatives_fused` (about ten Pinocchio calls), run in the
+        native core when it is there (:meth:`_bound_native_derivatives`); the KKT
         assembly of :meth:`_derivatives_kkt` is used with Baumgarte terms, for
         robots where Pinocchio's accelerations are not those of the KKT solve
         to 1e-13 (see :meth:`_pinocchio_is_exact`) and when its proximal
@@ -596,10 +601,63 @@ class ConstrainedDynamics:
         if type(u) is not np.ndarray or u.shape != self._u_shape or u.dtype != np.float64:
             u = self._check_u(u)
         if self._fused:
+            if self._native_derivatives is not None:
+                lin = self._native_derivatives(x, u, external)
+                if lin is not None:
+                    return lin
             lin = self._derivatives_fused(q, v, u, external)
             if lin is not None:
                 return lin
         return self._derivatives_kkt(q, v, u, external)
+
+    def _bound_native_derivatives(
+        self,
+    ) -> Callable[[np.ndarray, np.ndarray, External], Linearization | None]:
+        """:meth:`_derivatives_fused` in the native core (``plq_derivatives``,
+        parallel_lqr/native/derivatives.cpp): the same computation in the same order,
+        equal to it to 1e-12 relative (Eigen's products and LU against numpy's and
+        LAPACK's).  The bound function returns None, for the Python path to redo the
+        evaluation with its fallbacks, when the proximal iterations do not converge,
+        the KKT matrix is singular or the arrays cannot be read as they are."""
+        core = self.native
+        assert core is not None
+        ffi, function, handle = core.ffi, core.lib.plq_derivatives, core.handle
+        buffer, doubles, null = ffi.from_buffer, core.doubles, ffi.NULL
+        ndx, width = 2 * self._n, 2 * self._n + self.robot.nu
+        size, shape = ndx * (1 + width), (ndx, width)
+        f8, empty, wrenches_of = np.dtype(np.float64), np.empty, self._wrenches
+
+        def native(x: np.ndarray, u: np.ndarray, external: External) -> Linearization | None:
+            # x and u are checked arrays of the right shapes; the core reads float64
+            if x.dtype is not f8:
+                x = x.astype(f8)
+            count, frames, values = 0, null, null
+            if external:
+                wrenches = wrenches_of(external)
+                count = len(wrenches)
+                frames = ffi.new("int[]", [fid for fid, _ in wrenches])
+                values = ffi.new("double[]", np.concatenate([w for _, w in wrenches]).tolist())
+            out = empty(size)  # xdot, then [g_x, g_u] row by row
+            try:
+                pointer = buffer(doubles, out)
+                code = function(
+                    handle,
+                    buffer(doubles, x),
+                    buffer(doubles, u),
+                    count,
+                    frames,
+                    values,
+                    pointer,
+                    pointer + ndx,
+                )
+            except ValueError:  # not C-contiguous
+                return None
+            if code:  # not converged, singular, or refused: the Python path decides
+                return None
+            jacobians = out[ndx:].reshape(shape)
+            return Linearization(out[:ndx], jacobians[:, :ndx], jacobians[:, ndx:])
+
+        return native
 
     def _fused_setup(self) -> None:
         """Constants and work arrays of :meth:`_derivatives_fused`.

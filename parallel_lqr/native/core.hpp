@@ -7,6 +7,7 @@
 // its own init function called from plq_create (core.cpp).
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,11 @@ namespace plq
   };
 } // namespace plq
 
+namespace plq
+{
+  struct DerivativesWork; // derivatives.cpp
+}
+
 struct plq_core
 {
   plq::Model model;
@@ -62,6 +68,9 @@ struct plq_core
   std::vector<int> wrench_frames;
   std::vector<double> wrenches; // 6 per wrench: force, moment (world axes)
   std::vector<double> full;     // F(x) of the drift check with frame closures
+
+  // the exact derivatives' Data and work arrays, made at their first call (derivatives.cpp)
+  std::shared_ptr<plq::DerivativesWork> derivatives;
 };
 
 namespace plq
