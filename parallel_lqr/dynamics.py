@@ -21,7 +21,10 @@ RNEA derivatives with the constraint and external wrenches as external forces,
 plus the term that turns Pinocchio's body-fixed forces into world-fixed ones;
 and r2 = relative classical acceleration of the closure points (a held):
 Pinocchio's point acceleration derivatives.  Tests compare everything with
-finite differences along the tangent space of the state manifold.
+finite differences along the tangent space of the state manifold.  The fused
+evaluation runs in the native core where it is built (parallel_lqr/native,
+derivatives.cpp), equal to the Python one to 1e-12 relative; the Python code is
+the reference and the fallback.
 
 Drift.  g itself has no stabilisation (``baumgarte=(0, 0)``), so that it is the
 exact vector field the LQR linearises.  Simulations project the state back onto
