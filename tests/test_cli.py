@@ -254,3 +254,17 @@ def test_unknown_joint_type_and_open_closures_exit_2_in_one_line(tmp_path):
         assert proc.returncode == 2
         assert message in proc.stderr and "Traceback" not in proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_a_reader_that_stops_early_ends_the_command_quietly_as_sigpipe_does():
+    """``parallel-lqr robots | grep -q five_bar``: grep leaves at its first match; the
+    command then stops with SIGPIPE's status and no error line, as Unix tools do."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "parallel_lqr", "robots"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()  # before the command writes anything
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + 13, err
+    assert err.decode() == ""

@@ -17,6 +17,7 @@ demo) and :mod:`~parallel_lqr.cli.output` (how numbers are printed).
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
 import threading
@@ -51,7 +52,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     with command_scope(), warnings.catch_warnings(), _stop_signals():
         warnings.showwarning = _show_warning
         try:
-            return int(args.func(args) or 0)
+            status = int(args.func(args) or 0)
+            sys.stdout.flush()  # a reader that went away shows here, not at exit
+            return status
+        except BrokenPipeError:
+            return _closed_pipe()
         except _ERRORS as exc:
             print(error_line(exc), file=sys.stderr)
             return 2
@@ -61,6 +66,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         except Stopped as exc:
             print(f"parallel-lqr: stopped by {exc.name}{_kept(exc)}", file=sys.stderr)
             return 128 + exc.signum
+
+
+def _closed_pipe() -> int:
+    """Standard output's reader went away (``| head``, ``| grep -q``): stop quietly with
+    the status of a process ended by SIGPIPE, as other Unix tools do."""
+    with contextlib.suppress(OSError, ValueError):  # no second error flushing at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    return 128 + signal.SIGPIPE
 
 
 def _kept(exc: BaseException) -> str:
