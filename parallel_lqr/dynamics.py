@@ -37,7 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -377,36 +377,36 @@ class ConstrainedDynamics:
             return g
         python_g = g
         core = self.native
-        native_g, handle, buffer, doubles = (
-            core.lib.plq_g,
-            core.handle,
-            core.ffi.from_buffer,
-            core.doubles,
-        )
-        f8, empty, ndx = np.dtype(np.float64), np.empty, 2 * self._n
+        native_g, handle, buffer, doubles = core.lib.plq_g, core.handle, core.buffer, core.doubles
+        f8, ndx = np.dtype(np.float64), 2 * self._n
+        # g writes into one C array, copied out; the buffer of the last action is kept
+        # (it reads the array's memory, so an action changed in place is seen)
+        out_c, out = core.array(ndx)
+        last_u: Any = None
+        last_u_c: Any = None
 
         def g_native(x: np.ndarray, u: np.ndarray, external: External = None) -> np.ndarray:
-            # the native core reads float64 buffers: anything else takes the Python path
-            if (
-                external
-                or type(x) is not ndarray
-                or type(u) is not ndarray
-                or x.shape != x_shape
-                or u.shape != u_shape
-                or x.dtype is not f8
-                or u.dtype is not f8
-            ):
-                return python_g(x, u, external)
-            out = empty(ndx)
+            nonlocal last_u, last_u_c
+            # the native core reads float64 buffers of the right sizes: anything else
+            # (lists, other dtypes, strided views) takes the Python path
             try:
-                code = native_g(
-                    handle, buffer(doubles, x), buffer(doubles, u), buffer(doubles, out)
-                )
-            except ValueError:  # not C-contiguous
+                if (
+                    x.dtype is not f8
+                    or u.dtype is not f8
+                    or x.shape != x_shape
+                    or u.shape != u_shape
+                    or external
+                ):
+                    return python_g(x, u, external)
+                if u is not last_u:
+                    last_u_c = buffer(doubles, u)
+                    last_u = u
+                code = native_g(handle, buffer(doubles, x), last_u_c, out_c)
+            except (AttributeError, ValueError):  # not an array, or not C-contiguous
                 return python_g(x, u, external)
             if code:  # not converged: the Python path's fallbacks
                 return general(x, u, external)
-            return out
+            return out.copy()
 
         g_native.__doc__ = ConstrainedDynamics.g.__doc__
         return g_native

@@ -155,7 +155,13 @@ class PinocchioPlant:
 
     def integrate(self, x: np.ndarray, u: np.ndarray, external: External, h: float) -> np.ndarray:
         """One RK4 step of g from ``x`` (no projection, no state kept), through the
-        robot's retraction when nq != nv (ball joints)."""
+        robot's retraction when nq != nv (ball joints); in the native core when there."""
+        native = self._native
+        if native is not None:
+            wrenches = self._dyn._wrenches(external) if external else []
+            done = native.step(x, self._dyn._check_u(u), wrenches, h, 1)
+            if done is not None:
+                return done[0]
         if external:
             return rk4_step(self._dyn.field(u, external), 0.0, x, h, self._add)
         f, hold = self._held

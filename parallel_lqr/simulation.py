@@ -397,6 +397,10 @@ def simulate(
     lim_lo = np.array([ranges[n][0] for n in lim_names])
     lim_hi = np.array([ranges[n][1] for n in lim_names])
     lim_seen = np.zeros(len(lim_names), dtype=bool)
+    # "report" finds each joint's first crossing in the recorded states after the loop
+    # (limit_events), the same events at no cost per step; "stop" must look at each step
+    check_limits = bool(lim_idx.size) and options.joint_limits == "stop"
+    deferred_limits = bool(lim_idx.size) and options.joint_limits == "report"
     dt = 1.0 / rate
     n_steps = int(round(duration * rate))
     if n_steps > MAX_STEPS:
@@ -407,6 +411,8 @@ def simulate(
     rng = np.random.default_rng(options.seed)
     residual_limit, speed_limit = options.residual_limit, options.speed_limit
     speed_limit_sq = speed_limit * speed_limit
+    # x.x >= v.v up to rounding: the speed is looked at only when x.x is near its limit
+    speed_gate = 0.5 * speed_limit_sq
     ee = model.end_effector
     nq, nv, nu = model.nq, model.nv, model.nu
     # noise moves along the manifold: Pinocchio's integrate for ball joints
@@ -438,6 +444,44 @@ def simulate(
         estimator.reset(x if x_hat0 is None else np.asarray(x_hat0, dtype=float), 0.0)
     windows = list(options.disturbances)
     frame_of = {id(d): (d.frame if d.frame is not None else ee) for d in windows}
+    # the windows active at each step, found once for all steps with Disturbance.active's
+    # own comparisons on the loop's times (a subclass may decide otherwise: asked per step)
+    plain_windows = all(type(d) is Disturbance for d in windows)
+    active_at: dict[int, list[Disturbance]] = {}
+    if plain_windows:
+        probe = times + 1e-12
+        for d in windows:
+            for step in np.flatnonzero((d.start <= probe) & (probe < d.start + d.duration)):
+                active_at.setdefault(int(step), []).append(d)
+    event_steps: list[int] = []  # the step of each event the loop records
+
+    def limit_events(n: int) -> None:
+        """Merge the first crossing of each joint's limits in rows [0, n) into the
+        events, before the loop's events of the same step (as the loop checked them
+        first); ascending joints within a step."""
+        if not deferred_limits or n <= 0:
+            return
+        q = states[:n, lim_at] if isinstance(lim_at, slice) else states[:n][:, lim_at]
+        bad = (q < lim_lo) | (q > lim_hi)
+        found = sorted((int(np.argmax(bad[:, i])), int(i)) for i in np.flatnonzero(bad.any(axis=0)))
+        merged: list[dict[str, Any]] = []
+        j = 0
+        for step, i in found:
+            while j < len(events) and event_steps[j] < step:
+                merged.append(events[j])
+                j += 1
+            merged.append(
+                {
+                    "time": float(times[step]),
+                    "kind": "position_limit",
+                    "joint": lim_names[i],
+                    "value": float(q[step, i]),
+                    "lower": float(lim_lo[i]),
+                    "upper": float(lim_hi[i]),
+                }
+            )
+        events[:] = merged + events[j:]
+
     saturating = False
     bar = _progress(n_steps, options.progress)
     diverged_at = None
@@ -472,7 +516,7 @@ def simulate(
             t = k * dt
             states[k] = x
             filled = k + 1
-            if lim_idx.size:
+            if check_limits:
                 q_lim = x[lim_at]
                 # two comparisons on the common path, where every joint is within its limits
                 out = None
@@ -480,6 +524,7 @@ def simulate(
                     out = ((q_lim < lim_lo) | (q_lim > lim_hi)) & ~lim_seen
                 if out is not None and out.any():
                     for i in np.flatnonzero(out):
+                        event_steps.append(k)
                         events.append(
                             {
                                 "time": t,
@@ -495,13 +540,17 @@ def simulate(
                         first = lim_names[int(np.flatnonzero(out)[0])]
                         diverged_at = t
                         message = f"joint {first} left its URDF position limits"
+                        event_steps.append(k)
                         events.append({"time": t, "kind": "divergence", "reason": message})
                         if k:
                             actions[k], commanded[k] = actions[k - 1], commanded[k - 1]
                         break
             external: dict[Any, np.ndarray] = {}
-            for d in windows:
-                if d.active(t + 1e-12):
+            acting = (
+                active_at.get(k) if plain_windows else [d for d in windows if d.active(t + 1e-12)]
+            )
+            if acting:
+                for d in acting:
                     frame = frame_of[id(d)]
                     external[frame] = external.get(frame, 0) + _wrench(d.force)
                     forces[k] += np.asarray(d.force[:3])
@@ -515,6 +564,7 @@ def simulate(
                 except (FloatingPointError, AssemblyError, np.linalg.LinAlgError) as exc:
                     diverged_at = t
                     message = f"the estimator failed: {exc}"
+                    event_steps.append(k)
                     events.append({"time": t, "kind": "divergence", "reason": message})
                     break
                 estimates[k] = seen  # type: ignore[index]
@@ -540,6 +590,7 @@ def simulate(
                 u = np.clip(u_cmd, -limit, limit)
                 now = bool(np.any(u != u_cmd))
                 if now and not saturating:
+                    event_steps.append(k)
                     events.append({"time": t, "kind": "saturation", "action": u_cmd.tolist()})
                 saturating = now
             actions[k] = u
@@ -547,18 +598,21 @@ def simulate(
             try:
                 x = plant.step(u, external, dt)
                 drift = residuals[k + 1] = plant.residual(x)
-                if not math.isfinite(x @ x):
+                size = x @ x
+                if not math.isfinite(size):
                     raise FloatingPointError("non-finite state")
                 if drift > residual_limit:
                     raise FloatingPointError(f"constraint drift {drift:.3g} in one step")
-                # max |v| <= |v|: the norm first, the max only near the limit
-                v_new = x[nq:]
-                if v_new @ v_new >= speed_limit_sq and np.abs(v_new).max() > speed_limit:
-                    raise FloatingPointError(f"joint speed above {speed_limit:g} rad/s")
+                # max |v| <= |v| <= |x|: the norms first, the max only near the limit
+                if size >= speed_gate:
+                    v_new = x[nq:]
+                    if v_new @ v_new >= speed_limit_sq and np.abs(v_new).max() > speed_limit:
+                        raise FloatingPointError(f"joint speed above {speed_limit:g} rad/s")
                 x = plant.project(x)
             except (FloatingPointError, AssemblyError, np.linalg.LinAlgError) as exc:
                 diverged_at = t + dt
                 message = str(exc)
+                event_steps.append(k)
                 events.append({"time": diverged_at, "kind": "divergence", "reason": message})
                 break
             if bar is not None:
@@ -571,12 +625,15 @@ def simulate(
             actions[last], commanded[last] = actions[last - 1], commanded[last - 1]
         reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:200]
         stopped = float(times[last]) if filled else 0.0
+        limit_events(filled)
         events.append({"time": stopped, "kind": "interrupted", "reason": reason})
         attach_partial(exc, record(filled))
         raise
     if bar is not None:
         bar.close()
-    result = record(k + 1 if diverged_at is not None else n_steps + 1)
+    rows = k + 1 if diverged_at is not None else n_steps + 1
+    limit_events(rows)
+    result = record(rows)
     if diverged_at is not None and options.raise_on_divergence:
         raise SimulationDiverged(
             f"the simulation diverged at t = {diverged_at:.4g} s: {message}", result

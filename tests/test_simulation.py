@@ -207,3 +207,61 @@ def test_an_exception_that_takes_no_attributes_still_propagates(five_bar):
 
     with pytest.raises(Frozen):
         simulate(five_bar, _Fails(Frozen(), 0.01), x0, 0.1, SimulationOptions(rate=1000))
+
+
+def test_limit_events_are_the_first_crossings_in_step_order_before_that_steps_events():
+    import parallel_lqr as pl
+
+    robot = pl.load_robot(pl.robot_path("two_rpr"))
+    eq = pl.holding_equilibrium(robot, "home")
+    # a falling robot whose commanded action saturates and unsaturates as it goes
+    options = pl.SimulationOptions(raise_on_divergence=False, effort_limit=1.0)
+    run = pl.simulate(
+        robot, lambda x, t: np.sin(40 * t) * np.array([3.0, -2.0]), eq.x, 1.0, options
+    )
+    ranges = robot.position_limits()
+    expected, seen = [], set()
+    others = [e for e in run.events if e["kind"] != "position_limit"]
+    assert any(e["kind"] == "saturation" for e in others) and len(run.limit_events) >= 2
+    # the loop as it was: at each step, the limits first, then that step's other events
+    for k, t in enumerate(run.times):
+        for name, (lo, hi) in ranges.items():
+            value = run.states[k, robot.model.joints[robot.model.getJointId(name)].idx_q]
+            if name not in seen and not lo <= value <= hi:
+                seen.add(name)
+                expected.append(
+                    {
+                        "time": float(t),
+                        "kind": "position_limit",
+                        "joint": name,
+                        "value": float(value),
+                        "lower": lo,
+                        "upper": hi,
+                    }
+                )
+        expected += [e for e in others if e["time"] == t]
+    expected += [e for e in others if e["time"] not in set(run.times.tolist())]
+    assert run.events == expected
+
+
+def test_pushes_act_exactly_on_the_steps_their_window_covers(five_bar):
+    class Asked(Disturbance):  # a subclass: asked at each step, as the loop always did
+        pass
+
+    windows = [
+        Disturbance(0.0105, 0.0033, (1.0, 0.0, 0.0)),
+        Disturbance(0.012, 0.003, (0.0, 2.0, 0.0)),
+    ]
+    x0 = five_bar.state(five_bar.pose("home"))
+    runs = [
+        simulate(five_bar, lambda x, t: np.zeros(2), x0, 0.03, SimulationOptions(disturbances=w))
+        for w in (windows, [Asked(d.start, d.duration, d.force) for d in windows])
+    ]
+    expected = np.zeros_like(runs[0].forces)
+    for k in range(runs[0].times.size - 1):
+        for d in windows:
+            if d.active(k * 0.001 + 1e-12):
+                expected[k] += d.force
+    np.testing.assert_array_equal(runs[0].forces, expected)
+    np.testing.assert_array_equal(runs[1].forces, expected)
+    np.testing.assert_array_equal(runs[0].states, runs[1].states)

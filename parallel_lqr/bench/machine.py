@@ -11,6 +11,8 @@ import numpy as np
 import pinocchio as pin
 import scipy
 
+from parallel_lqr.native import native_status
+
 __all__ = ["machine_info"]
 
 
@@ -66,4 +68,6 @@ def machine_info() -> dict[str, Any]:
         "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE"),
         "openblas_l2_size": os.environ.get("OPENBLAS_L2_SIZE"),
         "load_average": load,
+        # g and the plant step in C++ (parallel_lqr.native), or the Python path and why
+        "native_core": native_status(),
     }

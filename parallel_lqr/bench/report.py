@@ -75,6 +75,7 @@ def format_report(results: Mapping[str, Any]) -> str:
         f"scipy {m['scipy']}, pin {m['pinocchio']}, BLAS {m['blas']}; "
         f"BLAS threads {m.get('blas_threads', 'unchanged')}; "
         f"OPENBLAS_CORETYPE {m['openblas_coretype'] or 'unset'}; load average {m['load_average']}",
+        _format_native(m.get("native_core")),
     ]
     for r in results["robots"]:
         lines.append("")
@@ -160,6 +161,14 @@ def _format_synthesis(sec: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _format_native(status: Mapping[str, Any] | None) -> str:
+    if not status:
+        return "native core: not recorded"
+    if status.get("used"):
+        return f"native core: used ({status['compiler']} {status['flags']})"
+    return f"native core: not used ({status.get('reason', 'off')})"
+
+
 def _format_simulation(sec: Mapping[str, Any]) -> list[str]:
     b = sec["step_breakdown"]
     lines = [
@@ -171,6 +180,12 @@ def _format_simulation(sec: Mapping[str, Any]) -> list[str]:
         + ", ".join(f"{name} {_fmt(v['median_s'])}" for name, v in b.items())
         + f"; rest of the loop {_fmt(sec['unaccounted_per_step_s'])}",
     ]
+    if "per_step_breakdown_s" in sec:
+        used = sec.get("native_core", {}).get("used")
+        lines.append(
+            f"  one step ({'native core' if used else 'Python path'}): "
+            + ", ".join(f"{name} {_fmt(v)}" for name, v in sec["per_step_breakdown_s"].items())
+        )
     floor = sec["floor"]
     if "pin_constraint_dynamics" in floor:
         lines.append(

@@ -31,6 +31,7 @@ from parallel_lqr.dynamics import Equilibrium, dynamics_of
 from parallel_lqr.errors import ParallelLQRError
 from parallel_lqr.kalman import SteadyStateKalman, TrajectoryKalman
 from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.native import native_status
 from parallel_lqr.plant import PROJECTION_TOL, PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.robot import KinematicsSolution, ParallelRobot
@@ -266,16 +267,19 @@ def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]
 
     # where one step's time goes: the same calls, timed alone at the start state
     dyn = dynamics_of(robot)
+    native = dyn.native is not None
     u = controller(x0, 0.0)
     h = 1.0 / RATE
     plant = PinocchioPlant(robot)
     x1 = plant.integrate(x0, u, {}, h)
     parts = measure(
         {
+            # in the native core, one call that also returns the drift of the new state
             "rk4_step (4 g)": lambda: plant.integrate(x0, u, {}, h),
             "g": lambda: dyn.g(x0, u),
             "project_state": lambda: robot.project_state(x1),
-            "drift_check": lambda: plant.residual(x1),  # what the loop calls: ||F(x)||
+            # ||F(x)|| in Python: what the Python path's loop pays for its drift check
+            "drift_check": lambda: robot.drift(x1),
             "controller": lambda: controller(x0, 0.0),
         },
         settings,
@@ -303,19 +307,28 @@ def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]
     law_time = float(np.median(parts["controller"]))
     breakdown = {name: stats(values) for name, values in parts.items()}
     # the projection only runs on the steps whose drift is above its tolerance
-    accounted = (
-        sum(
-            float(np.median(parts[name]))
-            for name in ("rk4_step (4 g)", "drift_check", "controller")
-        )
-        + float(np.median(parts["project_state"])) * projections / steps
+    # the native step returns the drift with the state: no separate drift check then
+    step_parts = (
+        ("rk4_step (4 g)", "controller")
+        if native
+        else ("rk4_step (4 g)", "drift_check", "controller")
     )
+    per_part = {name: float(np.median(parts[name])) for name in step_parts}
+    per_part["project_state (share of steps)"] = (
+        float(np.median(parts["project_state"])) * projections / steps
+    )
+    accounted = sum(per_part.values())
+    per_part["loop bookkeeping (rest)"] = per_step - accounted
     out: dict[str, Any] = {
         "pose": pose,
         "duration_s": duration,
         "steps": steps,
         "rate_hz": RATE,
         "integrator": "RK4, 1 substep, projection when the drift exceeds its tolerance",
+        # where the g and the plant step ran: the native core (and how it was built) or Python
+        "native_core": native_status() if native else {"used": False},
+        # one step of the closed loop, part by part [s]: the parts above and the rest
+        "per_step_breakdown_s": per_part,
         "wall_time": stats(elapsed_arr),
         "real_time_factor": stats(rtf, unit="x"),
         "per_step_s": per_step,

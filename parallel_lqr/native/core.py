@@ -38,6 +38,8 @@ core when it can be built, else the Python path with a warning."""
 OK, NOT_CONVERGED = 0, 1
 """Return codes of the C functions (``plq_code`` in api.h)."""
 
+_F8 = np.dtype(np.float64)
+
 _loaded: dict[tuple[Path, str], NativeLibrary | NativeCoreError] = {}
 
 
@@ -147,7 +149,18 @@ class NativeCore:
         self.library = lib
         self.ffi, self.lib = ffi, c
         self.doubles = ffi.typeof("double[]")
+        self.buffer = ffi.from_buffer
         self.robot_name = robot.name
+        self._out_c, self._out = self.array(robot.nx)
+        self._drift_c, self._drift = self.array(1)
+        self._held: list[Any] = [None, None]
+        self._x_shape = (robot.nx,)
+
+    def array(self, n: int) -> tuple[Any, np.ndarray]:
+        """A C array of n doubles and a numpy view of it (results are copied out of it:
+        one from_buffer less per call)."""
+        c_array = self.ffi.new("double[]", n)
+        return c_array, np.frombuffer(self.ffi.buffer(c_array), dtype=np.float64)
 
     def step(
         self,
@@ -160,33 +173,37 @@ class NativeCore:
         """``substeps`` RK4 steps of h / substeps [s] from ``x`` with ``u`` held and the
         world-axis ``wrenches`` (frame id, 6 numbers) applied: the new state and its
         drift ||F||, or None when a stage's proximal iterations do not converge (or
-        the arrays are not contiguous float64)."""
-        ffi, buf, doubles = self.ffi, self.ffi.from_buffer, self.doubles
-        out = np.empty(x.shape[0])
-        drift = np.empty(1)
+        x is not a contiguous float64 state; ``u`` must be a checked action)."""
+        if type(x) is not np.ndarray or x.dtype is not _F8 or x.shape != self._x_shape:
+            return None
+        ffi, buf, doubles = self.ffi, self.buffer, self.doubles
         if wrenches:
             frames = ffi.new("int[]", [fid for fid, _ in wrenches])
             values = ffi.new("double[]", np.concatenate([w for _, w in wrenches]).tolist())
         else:
             frames = values = ffi.NULL
+        held = self._held
         try:
+            if u is not held[0]:  # the buffer reads the array's memory: in-place changes show
+                held[1] = buf(doubles, u)
+                held[0] = u
             code = self.lib.plq_step(
                 self.handle,
                 buf(doubles, x),
-                buf(doubles, u),
+                held[1],
                 len(wrenches),
                 frames,
                 values,
                 h,
                 substeps,
-                buf(doubles, out),
-                buf(doubles, drift),
+                self._out_c,
+                self._drift_c,
             )
         except ValueError:  # not C-contiguous
             return None
         if code != OK:
             return None
-        return out, float(drift[0])
+        return self._out.copy(), float(self._drift[0])
 
     def __repr__(self) -> str:
         return f"NativeCore({self.robot_name!r}, {self.library.path.name})"
