@@ -95,6 +95,7 @@ nav:
       - parallel_lqr.robot: api/robot.md
       - parallel_lqr.dynamics: api/dynamics.md
       - parallel_lqr.settle: api/settle.md
+      - parallel_lqr.native: api/native.md
       - parallel_lqr.tangent: api/tangent.md
       - parallel_lqr.idle: api/idle.md
       - parallel_lqr.scale: api/scale.md

@@ -212,7 +212,8 @@ LOADER = textwrap.dedent(
 
 
 def run_python(code: str, *args: str, env: dict | None = None, wait: bool = True):
-    full = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
+    full = {k: v for k, v in os.environ.items() if k != "PARALLEL_LQR_NATIVE"}
+    full = {**full, "PYTHONPATH": str(ROOT), **(env or {})}
     cmd = [sys.executable, "-c", code, *args]
     if not wait:
         return subprocess.Popen(
