@@ -613,6 +613,82 @@ class ConstrainedDynamics:
                 return lin
         return self._derivatives_kkt(q, v, u, external)
 
+    def derivatives_along(self, states: np.ndarray, actions: np.ndarray) -> Linearization:
+        """g, g_x and g_u at every knot of a trajectory (no external wrenches).
+
+        The same numbers as :meth:`derivatives` knot by knot, with a leading knot
+        axis: ``xdot`` (N, 2 nv), ``g_x`` (N, 2 nv, 2 nv), ``g_u`` (N, 2 nv, nu),
+        g_x and g_u views into one array.  Where the native core serves this
+        robot, the knots are done in one call of it; a knot it declines
+        (proximal iterations not converged, a singular KKT matrix) is done by
+        :meth:`derivatives` and the call resumes after it.
+
+        Parameters
+        ----------
+        states:
+            (N, nq + nv) states.
+        actions:
+            (N, nu) actions [N m or N].
+
+        Raises
+        ------
+        DynamicsError
+            When the arrays do not have those shapes.
+        """
+        robot = self.robot
+        states = np.ascontiguousarray(states, dtype=float)
+        actions = np.ascontiguousarray(actions, dtype=float)
+        if states.ndim != 2 or states.shape[1] != robot.nx:
+            raise DynamicsError(
+                f"expected states of shape (N, {robot.nx}), got shape {states.shape}"
+            )
+        if actions.shape != (states.shape[0], robot.nu):
+            raise DynamicsError(
+                f"expected actions of shape ({states.shape[0]}, {robot.nu}) for "
+                f"{states.shape[0]} states, got shape {actions.shape}"
+            )
+        n_knots, ndx = states.shape[0], 2 * self._n
+        xdot = np.empty((n_knots, ndx))
+        jacobians = np.empty((n_knots, ndx, ndx + robot.nu))
+        k = 0
+        if self._native_derivatives is not None:
+            core = self.native
+            assert core is not None
+            ffi, along, handle = core.ffi, core.lib.plq_derivatives_along, core.handle
+            buffer, doubles, code = ffi.from_buffer, core.doubles, ffi.new("int *")
+            while k < n_knots:
+                k += along(
+                    handle,
+                    n_knots - k,
+                    buffer(doubles, states[k:]),
+                    buffer(doubles, actions[k:]),
+                    buffer(doubles, xdot[k:]),
+                    buffer(doubles, jacobians[k:]),
+                    code,
+                )
+                if k < n_knots:  # declined: this knot on the Python path
+                    k = self._derivatives_at(k, states, actions, xdot, jacobians)
+        while k < n_knots:
+            k = self._derivatives_at(k, states, actions, xdot, jacobians)
+        return Linearization(xdot, jacobians[:, :, :ndx], jacobians[:, :, ndx:])
+
+    def _derivatives_at(
+        self,
+        k: int,
+        states: np.ndarray,
+        actions: np.ndarray,
+        xdot: np.ndarray,
+        jacobians: np.ndarray,
+    ) -> int:
+        """:meth:`derivatives` at knot k written into the arrays of
+        :meth:`derivatives_along`; returns k + 1."""
+        ndx = xdot.shape[1]
+        lin = self.derivatives(states[k], actions[k])
+        xdot[k] = lin.xdot
+        jacobians[k, :, :ndx] = lin.g_x
+        jacobians[k, :, ndx:] = lin.g_u
+        return k + 1
+
     def _bound_native_derivatives(
         self,
     ) -> Callable[[np.ndarray, np.ndarray, External], Linearization | None]:

@@ -221,17 +221,13 @@ class TrajectoryLQR:
                     raise_not_stabilizable(report, where, stabilizability_hint(robot, x_k, u_k))
         times = reference.times
         u_all, ud_all = continuous_basis(robot, reference, exclude_idle=exclude_idle)
-        n_knots, d = times.size, u_all.shape[2]
+        d = u_all.shape[2]
         t_basis = time.perf_counter()
-        ndx = robot.ndx
-        g_x = np.empty((n_knots, ndx, ndx))
-        g_u = np.empty((n_knots, ndx, robot.nu))
-        derivatives = dynamics_of(robot).derivatives
-        vector = robot.nq == robot.nv
-        for k, (x_k, u_k) in enumerate(zip(reference.states, reference.actions, strict=True)):
-            lin = derivatives(x_k, u_k)
-            g_x[k], g_u[k] = lin.g_x, lin.g_u
-            if not vector:  # error dynamics of x (-) x0(t): the transport term of ball joints
+        # every knot's derivative, in one call of the native core where it serves the robot
+        lin = dynamics_of(robot).derivatives_along(reference.states, reference.actions)
+        g_x, g_u = lin.g_x, lin.g_u
+        if robot.nq != robot.nv:  # error dynamics of x (-) x0(t): the transport term of ball joints
+            for k, x_k in enumerate(reference.states):
                 g_x[k] += robot.state_transport(x_k)
         # Eq. (29) at every knot in batched products
         u_t = np.swapaxes(u_all, 1, 2)

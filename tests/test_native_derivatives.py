@@ -197,3 +197,46 @@ def test_trajectory_lqr_gains_are_the_same_with_the_native_derivative(five_bar):
         robot._constrained_dynamics = dynamics(robot, native)  # what dynamics_of returns
         gains[native] = TrajectoryLQR(robot, reference).result.G
     assert relative_error(gains[True], gains[False]) < 1e-10
+
+
+def knots(robot, rng, n=7):
+    states = np.array([random_state(robot, rng, 0.1) for _ in range(n)])
+    return states, 3.0 * rng.standard_normal((n, robot.nu))
+
+
+@pytest.mark.parametrize(
+    "name", ["five_bar", ROOT / "robots" / "five_bar" / "five_bar_ball.yaml"], ids=["flat", "ball"]
+)
+def test_derivatives_along_a_trajectory_are_the_knot_by_knot_derivatives(name):
+    robot = load_robot(name)
+    states, actions = knots(robot, np.random.default_rng(12))
+    for native in (True, False):
+        dyn = dynamics(robot, native)
+        along = dyn.derivatives_along(states, actions)
+        for k in range(states.shape[0]):
+            one = dyn.derivatives(states[k], actions[k])
+            for field in ("xdot", "g_x", "g_u"):  # the same call per knot: bit for bit
+                np.testing.assert_array_equal(getattr(along, field)[k], getattr(one, field))
+
+
+def test_knots_the_core_declines_are_done_on_the_python_path(five_bar):
+    dyn = dynamics(five_bar)
+    dyn.native = NativeCore(five_bar, pin.ProximalSettings(1e-12, 1e-10, 1))  # never converges
+    dyn._native_derivatives = dyn._bound_native_derivatives()
+    states, actions = knots(five_bar, np.random.default_rng(13))
+    along = dyn.derivatives_along(states, actions)
+    for k in range(states.shape[0]):
+        python = dyn._derivatives_fused(states[k, :4], states[k, 4:], actions[k], None)
+        np.testing.assert_array_equal(along.g_x[k], python.g_x)
+        np.testing.assert_array_equal(along.g_u[k], python.g_u)
+
+
+def test_derivatives_along_refuse_arrays_of_the_wrong_shape(five_bar):
+    dyn = dynamics(five_bar)
+    states, actions = knots(five_bar, np.random.default_rng(14), 3)
+    with pytest.raises(
+        DynamicsError, match=r"expected states of shape \(N, 8\), got shape \(3, 7\)"
+    ):
+        dyn.derivatives_along(states[:, :7], actions)
+    with pytest.raises(DynamicsError, match=r"expected actions of shape \(3, 2\) for 3 states"):
+        dyn.derivatives_along(states, actions[:2])

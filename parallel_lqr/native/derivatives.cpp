@@ -341,3 +341,37 @@ extern "C" int plq_derivatives(
     return PLQ_ERROR;
   }
 }
+
+extern "C" int plq_derivatives_along(
+  plq_core * core,
+  int n,
+  const double * xs,
+  const double * us,
+  double * xdots,
+  double * jacobians,
+  int * code)
+{
+  const std::ptrdiff_t nx = core->nx, nu = core->nu, ndx = 2 * core->nv;
+  const std::ptrdiff_t block = ndx * (ndx + nu);
+  *code = PLQ_OK;
+  for (int k = 0; k < n; ++k)
+  {
+    int status;
+    try
+    {
+      status = plq::derivatives(
+        *core, xs + k * nx, us + k * nu, 0, nullptr, nullptr, xdots + k * ndx,
+        jacobians + k * block);
+    }
+    catch (...)
+    {
+      status = PLQ_ERROR;
+    }
+    if (status != PLQ_OK)
+    {
+      *code = status;
+      return k;
+    }
+  }
+  return n;
+}
