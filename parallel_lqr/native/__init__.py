@@ -1,4 +1,5 @@
-"""The native core: g and the plant's step in C++, on Pinocchio's own C++ library.
+"""The native core: g, the plant's step and the exact derivatives in C++, on
+Pinocchio's own C++ library.
 
 What remains of a simulation step once the Python around Pinocchio's calls is
 as lean as it gets is the Python itself: the core moves that glue into C++
@@ -9,8 +10,9 @@ cached per machine (:mod:`parallel_lqr.native.build`), and loaded with cffi.
 
 :class:`~parallel_lqr.dynamics.ConstrainedDynamics` and
 :class:`~parallel_lqr.plant.PinocchioPlant` use it when it is there; their
-Python code stays the reference that the core reproduces bit for bit, and
-the fallback when it cannot be built (a
+Python code stays the reference that the core reproduces bit for bit (the
+fused derivative of ``derivatives.cpp`` to 1e-12 relative), and the fallback
+when it cannot be built (a
 :class:`~parallel_lqr.errors.NativeCoreWarning` says why and what to do).
 ``PARALLEL_LQR_NATIVE=0`` forces the Python path.
 """
