@@ -219,10 +219,11 @@ def observability_along(
 def tangent_along(robot: ParallelRobot, reference: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """(A~, U) at every knot: the Procrustes-continuous basis and Eq. (29)."""
     u_all, ud_all = continuous_basis(robot, reference)
-    derivatives = dynamics_of(robot).derivatives
+    # every knot's derivative at once (one native call where the core serves the robot)
+    g_all = dynamics_of(robot).derivatives_along(reference.states, reference.actions).g_x
     a_all = np.empty((reference.times.size, robot.state_dim, robot.state_dim))
-    for k, (x, u) in enumerate(zip(reference.states, reference.actions, strict=True)):
-        g_x = derivatives(x, u).g_x
+    for k, x in enumerate(reference.states):
+        g_x = g_all[k]
         if robot.nq != robot.nv:
             g_x = g_x + robot.state_transport(x)
         a_all[k] = ud_all[k].T @ u_all[k] + u_all[k].T @ g_x @ u_all[k]

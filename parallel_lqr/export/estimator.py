@@ -198,13 +198,8 @@ def exported_estimator(
         if lqr is not None and np.array_equal(lqr.result.U, res.U):
             b_t = lqr.result.B
         else:
-            derivatives = dynamics_of(robot).derivatives
-            b_t = np.array(
-                [
-                    u_k.T @ derivatives(x, u).g_u
-                    for x, u, u_k in zip(ref.states, ref.actions, res.U, strict=True)
-                ]
-            )
+            g_u = dynamics_of(robot).derivatives_along(ref.states, ref.actions).g_u
+            b_t = np.array([u_k.T @ g_u_k for g_u_k, u_k in zip(g_u, res.U, strict=True)])
         a_all, b_all = res.A, _augment_b(b_t, r)
         # over each period the midpoint dynamics (as the filter's Riccati recursion);
         # the last knot holds its own
