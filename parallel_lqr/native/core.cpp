@@ -35,11 +35,11 @@ namespace
   void state_integrate(plq_core & core, const double * x, const Vector & dx, Vector & out)
   {
     const int nq = core.nq, nv = core.nv;
-    Eigen::Map<const Vector> q(x, nq);
-    Vector q_next(nq);
-    pinocchio::integrate(core.model, q, dx.head(nv), q_next);
+    core.q = Eigen::Map<const Vector>(x, nq);
+    core.dq = dx.head(nv);
+    pinocchio::integrate(core.model, core.q, core.dq, core.q_next);
     for (int i = 0; i < nq; ++i)
-      out[i] = q_next[i];
+      out[i] = core.q_next[i];
     for (int i = 0; i < nv; ++i)
       out[nq + i] = x[nq + i] + dx[nv + i];
   }
@@ -113,7 +113,9 @@ namespace
 int plq::field(plq_core & core, const double * x, double * xdot)
 {
   const int nq = core.nq, nv = core.nv;
-  Eigen::Map<const Vector> q(x, nq), v(x + nq, nv);
+  core.q = Eigen::Map<const Vector>(x, nq);
+  core.v = Eigen::Map<const Vector>(x + nq, nv);
+  const Vector &q = core.q, &v = core.v;
   const Vector * tau = &core.tau;
   const size_t n_wrenches = core.wrench_frames.size();
   if (n_wrenches > 0)
@@ -154,8 +156,9 @@ int plq::field(plq_core & core, const double * x, double * xdot)
 double plq::drift(plq_core & core, const double * x)
 {
   using pinocchio::LOCAL_WORLD_ALIGNED;
-  const int nq = core.nq, nv = core.nv;
-  Eigen::Map<const Vector> q(x, nq), v(x + nq, nv);
+  core.q = Eigen::Map<const Vector>(x, core.nq);
+  core.v = Eigen::Map<const Vector>(x + core.nq, core.nv);
+  const Eigen::Ref<const Vector> q(core.q), v(core.v);
   pinocchio::forwardKinematics(core.model, core.kin, q, v);
   if (core.points_only)
   {
@@ -273,6 +276,10 @@ plq_core * plq_create(
       core->model, core->data, core->constraint_models, core->constraint_datas);
     core->proximal =
       pinocchio::ProximalSettings(absolute_accuracy, relative_accuracy, mu, max_iter);
+    core->q = Vector::Zero(m.nq);
+    core->v = Vector::Zero(m.nv);
+    core->dq = Vector::Zero(m.nv);
+    core->q_next = Vector::Zero(m.nq);
     core->tau = Vector::Zero(m.nv);
     core->tau_stage = Vector::Zero(m.nv);
     for (Vector * w : {&core->k1, &core->k2, &core->k3, &core->k4, &core->dx})

@@ -60,7 +60,11 @@ struct plq_core
   std::vector<int> rows;     // the independent rows of the full residual (ParallelRobot.rows)
   std::vector<plq::Closure> closures;
 
-  // work arrays of g and the plant step
+  // work arrays of g and the plant step; Pinocchio is called with VectorXd (and
+  // Eigen::Ref) arguments only, the types of libpinocchio_default's explicit
+  // instantiations: the machine code its Python bindings run, and a quicker compile
+  plq::Vector q, v;      // the configuration and velocity of x
+  plq::Vector dq, q_next; // the configuration part of a retraction
   plq::Vector tau;       // S u (the rest stays 0)
   plq::Vector tau_stage; // S u + J^T w with external wrenches
   plq::Vector k1, k2, k3, k4, stage, dx;
