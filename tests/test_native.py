@@ -112,6 +112,18 @@ def test_native_step_equals_the_python_step_with_and_without_wrenches(robots):
             assert native.residual(x_native) == pytest.approx(drift, rel=1e-14, abs=1e-18)
 
 
+def test_a_step_whose_proximal_iterations_do_not_converge_is_redone_in_python(core_library):
+    robot = load_robot("cassie_leg")  # its proximal iterations stop at max_iter at the pose
+    native = PinocchioPlant(robot, native=True)
+    python = PinocchioPlant(robot, native=False)
+    x = robot.project_state(np.concatenate([robot.pose(), np.zeros(robot.nv)]))
+    u = np.zeros(robot.nu)
+    assert native._dyn.native.step(x, u, [], 1e-3, 1) is None  # the core reports it
+    native._x = python._x = x
+    np.testing.assert_array_equal(native.step(u, {}, 1e-3), python.step(u, {}, 1e-3))
+    np.testing.assert_array_equal(native._dyn.g(x, u), python._dyn.g(x, u))
+
+
 def closed_loop(robot, plant, duration, disturbances=()):
     pose = "upright" if "upright" in robot.pose_names else robot.default_pose_name()
     eq = holding_equilibrium(robot, pose)
