@@ -48,6 +48,8 @@ NATIVE_KEYS = {
     "push": "default pushes of stabilize {max_force, frame, direction}",
     "joint_types": "mapping of URDF joint name to spherical, universal_xy (..._zy, ...) or fixed",
     "sensors": "list of sensors {type: angle|velocity|position, joint|frame, noise, rate}",
+    "effort_limits": "mapping of actuated joint name to its effort limit [N m or N], in place "
+    "of the URDF's",
 }
 GEPETTO_KEYS = {
     "closed_loop": "list of [frame_a, frame_b] pairs",
@@ -198,6 +200,10 @@ class RobotDescription:
     sensors:
         What is measured (``sensors`` key); empty means the default, encoders
         (angles) on the actuated joints.
+    effort_limits:
+        Effort limits [N m or N] of actuated joints that replace the URDF's
+        ``<limit effort>`` (``effort_limits`` key), e.g. where the URDF has a
+        placeholder 0; each positive and finite.
     """
 
     path: Path
@@ -213,6 +219,7 @@ class RobotDescription:
     dialect: str = "native"
     joint_types: dict[str, str] = field(default_factory=dict)
     sensors: tuple[SensorSpec, ...] = ()
+    effort_limits: dict[str, float] = field(default_factory=dict)
 
 
 def load_description(path: str | Path) -> RobotDescription:
@@ -450,7 +457,36 @@ def _common(
         dialect=dialect,
         joint_types=dict(joint_types or {}),
         sensors=parse_sensors(path, data.get("sensors", [])),
+        effort_limits=_parse_effort_limits(path, data.get("effort_limits", {}), actuated),
     )
+
+
+def _parse_effort_limits(path: Path, raw: Any, actuated: list[str]) -> dict[str, float]:
+    """The ``effort_limits`` mapping: actuated joint -> positive, finite limit [N m or N]."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, Mapping):
+        raise RobotDescriptionError(
+            path,
+            "effort_limits",
+            f"expected a mapping of actuated joint name to effort limit, got {_kind(raw)}",
+        )
+    out = {}
+    for joint, value in raw.items():
+        where = f"effort_limits.{joint}"
+        if joint not in actuated:
+            raise RobotDescriptionError(
+                path,
+                where,
+                f"not an actuated joint; the actuated joints are: {', '.join(actuated)}",
+            )
+        limit = _number(path, where, value, MAX_EFFORT)
+        if limit <= 0:
+            raise RobotDescriptionError(
+                path, where, f"expected a positive effort limit [N m or N], got {short(value)}"
+            )
+        out[str(joint)] = limit
+    return out
 
 
 def parse_sensors(path: Path, raw: Any, key: str = "sensors") -> tuple[SensorSpec, ...]:

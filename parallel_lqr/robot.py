@@ -184,6 +184,8 @@ class ParallelRobot:
         self.passive_v = np.array(
             [i for i in range(self.model.nv) if i not in set(self.actuated_v.tolist())], dtype=int
         )
+        for joint, limit in description.effort_limits.items():  # the YAML's, over the URDF's
+            self.model.effortLimit[self.model.joints[self.model.getJointId(joint)].idx_v] = limit
         self.S = np.zeros((self.model.nv, len(self.actuated_v)))
         self.S[self.actuated_v, np.arange(len(self.actuated_v))] = 1.0
         self.closures = self._add_closure_frames()
@@ -935,7 +937,8 @@ class ParallelRobot:
 
     # ------------------------------------------------------------ actuators
     def effort_limits(self) -> np.ndarray:
-        """URDF effort limits of the actuated joints, in the order of u [N m or N].
+        """Effort limits of the actuated joints, in the order of u [N m or N]: the URDF's,
+        or the YAML's ``effort_limits`` where it gives one.
 
         Raises
         ------
@@ -954,7 +957,7 @@ class ParallelRobot:
                 self.description.urdf,
                 "effort",
                 f"the actuated joint(s) {', '.join(bad)} need a positive, finite "
-                '<limit effort="..."/> in the URDF',
+                '<limit effort="..."/> in the URDF (or an effort_limits entry in the YAML)',
             )
         return values
 
