@@ -179,7 +179,7 @@ def make_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "plan",
-        help="plan a dynamically feasible reference (single shooting on the forward dynamics)",
+        help="plan a dynamically feasible reference (shooting on the forward dynamics)",
         description="Plan a motion from rest at one pose to rest at another (--to) or with the "
         "end effector at a point (--end-effector), crossing the forward-singularity locus "
         "--cross times; or a named task (--task throw, the five-bar's Fig. 6 throw). The "
@@ -218,7 +218,8 @@ def make_parser() -> argparse.ArgumentParser:
         "--effort-limit",
         type=types.bounded(0.0, 1e9, open_low=True, unit="N m or N"),
         metavar="U",
-        help="actuator bound |u| <= U [N m or N] (default: the URDF effort limits)",
+        help="actuator bound |u| <= U [N m or N] (default: the robot's effort limits, the "
+        "URDF's or the YAML's effort_limits)",
     )
     p.add_argument(
         "--iterations",
@@ -228,6 +229,14 @@ def make_parser() -> argparse.ArgumentParser:
         help="optimiser iterations per stage",
     )
     p.add_argument("--seed", type=types.seed, default=0, help="seed of the initial perturbation")
+    p.add_argument(
+        "--shooting",
+        choices=("closed-loop", "open-loop"),
+        default="closed-loop",
+        help="roll motions out under the torque knots plus a discrete LQR around the guess "
+        "path, which steadies light or unstable parts (the reference records the applied "
+        "torques, so it still solves the dynamics), or under the knots alone",
+    )
     p.add_argument(
         "--out", required=True, metavar="FILE", help="trajectory to write (.npz or .csv)"
     )

@@ -58,6 +58,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
             bound=args.effort_limit,
             seed=args.seed,
             max_iterations=args.iterations,
+            shooting=args.shooting,
         )
         task = "point_to_point"
     plan = problem.solve(robot, progress=not args.json)

@@ -33,9 +33,10 @@ import pinocchio as pin
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import AssemblyError, PlanningError, TrajectoryError
 from parallel_lqr.joints import format_quantity
+from parallel_lqr.planning.feedback import SHOOTING_MODES, guess_reference, lqr_feedback
 from parallel_lqr.planning.goals import FrameGoal, JointRange, ModeStay
 from parallel_lqr.planning.kinematics import _kin_data, frame_motion
-from parallel_lqr.planning.rollout import Rollout
+from parallel_lqr.planning.rollout import Rollout, TorqueProfile
 from parallel_lqr.planning.shooting import PlanResult, ShootingProblem, actuator_bound
 from parallel_lqr.singularities import find_singular_poses, nearest_singular_configuration
 
@@ -197,6 +198,7 @@ def point_to_point_task(
     singular: np.ndarray | None = None,
     seed: int = 0,
     max_iterations: int = 30,
+    shooting: str = "open-loop",
 ) -> ShootingProblem:
     """A motion from rest at ``start`` to rest at ``target`` (or at ``end_effector``).
 
@@ -229,6 +231,12 @@ def point_to_point_task(
         Seed of the perturbation of the initial knots.
     max_iterations:
         Cap on the optimiser's iterations per stage.
+    shooting:
+        ``"open-loop"``: roll out under the torque knots alone;
+        ``"closed-loop"``: under the knots plus the trajectory LQR along the
+        guess path (:func:`~parallel_lqr.planning.feedback.lqr_feedback`),
+        which keeps light or unstable subsystems near the guess while the
+        knots are tuned (the reference records the applied actions).
 
     Raises
     ------
@@ -246,6 +254,10 @@ def point_to_point_task(
         q1 = end_effector_configuration(robot, end_effector, q0)
     else:
         q1 = robot.project_configuration(np.asarray(target, dtype=float))
+    if shooting not in SHOOTING_MODES:
+        raise TrajectoryError(
+            f"unknown shooting {shooting!r}; valid choices are: {', '.join(SHOOTING_MODES)}"
+        )
     limit = actuator_bound(robot, bound)
     dyn = dynamics_of(robot)
     holds = []
@@ -264,6 +276,14 @@ def point_to_point_task(
             )
         holds.append(eq.u)
     s0, s1 = robot.singularity_sign(q0), robot.singularity_sign(q1)
+    if not (np.isfinite(s0) and np.isfinite(s1)):  # no loop (or no passive joint)
+        if crossings:
+            raise PlanningError(
+                f"{int(crossings)} crossing(s) are not possible: {robot.name} has no loop "
+                "closure with passive joints, so no forward singularity",
+                "no crossing possible",
+            )
+        s0 = s1 = 1.0  # one mode everywhere: nothing to cross, nothing to keep
     same = np.sign(s0) == np.sign(s1) or s1 == 0.0
     least = 0 if same else 1
     n_cross = least if crossings is None else int(crossings)
@@ -285,6 +305,10 @@ def point_to_point_task(
     initial = _inverse_dynamics_guess(robot, times, path, n_knots)
     initial[0], initial[-1] = holds
     initial = np.clip(initial, -limit, limit)
+    feedback = None
+    if shooting == "closed-loop":
+        actions = TorqueProfile(np.linspace(0.0, duration, n_knots), initial).sample(times)
+        feedback = lqr_feedback(robot, guess_reference(robot, times, path, actions))
     limits = _limit_terms(robot, q0, q1)
     if end_effector is not None:
         frame = robot.model.frames[robot.end_effector].name
@@ -302,6 +326,7 @@ def point_to_point_task(
         "effort_weight": 1e-4,
         "max_iterations": max_iterations,
         "meta": {"requested_crossings": n_cross},
+        "feedback": feedback,
     }
     stages = []
     spacing = duration / (n_knots - 1)
@@ -335,6 +360,9 @@ def point_to_point_task(
                 initial=knots,
                 options={
                     **options,
+                    "feedback": None
+                    if feedback is None
+                    else feedback.window(k0 * spacing, k1 * spacing),
                     "fixed_knots": (0, k1 - k0),
                     "meta": {"requested_crossings": 1, "stage": m + 1},
                 },
@@ -351,6 +379,8 @@ def point_to_point_task(
                 for term in stage.goal
                 if isinstance(term, ModeStay)
             ]
+    elif not np.isfinite(robot.singularity_sign(q0)):
+        modes = []  # no loop: a single mode, no term needed
     else:
         modes = _mode_terms(robot, times, path, n_cross, s0, s1)
     goal: list = modes + limits + final
@@ -365,7 +395,7 @@ def point_to_point_task(
         options=options,
         description=(
             f"{robot.name}: from rest to rest at {what} in {duration:g} s, "
-            f"{n_cross} forward-singularity crossing(s)"
+            f"{n_cross} forward-singularity crossing(s), {shooting} shooting"
             + (f", planned in {len(stages)} swings, then as a whole" if stages else "")
         ),
         stages=tuple(stages),

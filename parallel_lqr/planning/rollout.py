@@ -25,12 +25,14 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pinocchio as pin
 
 from parallel_lqr.dynamics import dynamics_of
 from parallel_lqr.errors import AssemblyError, DynamicsError, TrajectoryError
 from parallel_lqr.integration import rk4_step
 
 if TYPE_CHECKING:
+    from parallel_lqr.planning.feedback import Feedback
     from parallel_lqr.robot import ParallelRobot
 
 GRID_TOL = 1e-9
@@ -122,6 +124,9 @@ def integrate(
     profile: TorqueProfile,
     duration: float,
     dt: float = 1e-3,
+    *,
+    feedback: Feedback | None = None,
+    bound: np.ndarray | None = None,
 ) -> Rollout:
     """Integrate the forward dynamics under a torque profile (RK4 + projection).
 
@@ -138,6 +143,15 @@ def integrate(
     dt:
         Integration step [s]; the profile's knots should lie on its grid for
         the rollout to be exactly reproducible from the sampled actions.
+    feedback:
+        A stabilising law around a guess path (closed-loop rollout): the
+        action at t_k is the profile's plus the law's at the state of t_(k-1),
+        clipped to ``bound`` (:mod:`~parallel_lqr.planning.feedback`).  The
+        rollout's ``actions`` are those applied, so that the open-loop rollout
+        of a profile through them reproduces the motion.
+    bound:
+        Actuator bound |u| <= bound [N m or N] of the applied actions (with
+        ``feedback``; default none).
 
     Raises
     ------
@@ -147,7 +161,8 @@ def integrate(
         When ``x_start`` has the wrong shape or is off the state manifold.
     """
     check_grid(duration, dt, "duration")
-    return _rollout(robot, check_state(robot, x_start), profile, duration, dt, None)[0]
+    x_start = check_state(robot, x_start)
+    return _rollout(robot, x_start, profile, duration, dt, None, feedback, bound)[0]
 
 
 def integrate_with_sensitivities(
@@ -157,20 +172,28 @@ def integrate_with_sensitivities(
     duration: float,
     dt: float,
     du_dp: np.ndarray,
-) -> tuple[Rollout, np.ndarray]:
+    *,
+    feedback: Feedback | None = None,
+    bound: np.ndarray | None = None,
+    with_actions: bool = False,
+):
     """The rollout of :func:`integrate` and its sensitivities to P action parameters.
 
     Parameters
     ----------
-    robot, x_start, profile, duration, dt:
+    robot, x_start, profile, duration, dt, feedback, bound:
         As for :func:`integrate`.
     du_dp:
-        Derivative of the grid actions with respect to the parameters
-        (N, nu, P) [N m or N per unit of parameter], N = duration / dt + 1.
+        Derivative of the profile's grid actions with respect to the
+        parameters (N, nu, P) [N m or N per unit of parameter], N = duration /
+        dt + 1.
+    with_actions:
+        Also return the derivative of the applied actions (N', nu, P), which
+        with ``feedback`` includes the law's response to the state.
 
     Returns
     -------
-    rollout, sensitivities
+    rollout, sensitivities[, action sensitivities]
         The rollout, and X_k = dx_k/dp (N', 2 nv, P) in tangent
         coordinates, tangent to the state manifold (F_x X_k = 0); N' < N when
         the rollout diverged.  With ball joints the RK4 stages and their
@@ -191,7 +214,9 @@ def integrate_with_sensitivities(
             f"du_dp must have shape ({n}, {robot.nu}, P) (grid points x nu x parameters), "
             f"got {du_dp.shape}"
         )
-    return _rollout(robot, check_state(robot, x_start), profile, duration, dt, du_dp)
+    x_start = check_state(robot, x_start)
+    rollout, sens, du = _rollout(robot, x_start, profile, duration, dt, du_dp, feedback, bound)
+    return (rollout, sens, du) if with_actions else (rollout, sens)
 
 
 def _stage(values: tuple, s: float, h: float):
@@ -210,7 +235,9 @@ def _rollout(
     duration: float,
     dt: float,
     du_dp: np.ndarray | None,
-) -> tuple[Rollout, np.ndarray | None]:
+    feedback: Feedback | None = None,
+    bound: np.ndarray | None = None,
+) -> tuple[Rollout, np.ndarray | None, np.ndarray | None]:
     n = int(round(duration / dt))
     times = dt * np.arange(n + 1)
     actions = profile.sample(times)
@@ -222,21 +249,29 @@ def _rollout(
     states[0], signs[0] = x, robot.singularity_sign(x[:nq])
     ndx = 2 * robot.nv
     sens = None if du_dp is None else np.zeros((n + 1, ndx, du_dp.shape[2]))
+    du = None if du_dp is None else np.array(du_dp[: n + 1], dtype=float)
+    law = None if feedback is None else _Law(robot, feedback, n, dt, bound)
+    if law is not None:
+        actions[0] = law.apply(0, actions[0], x, None if du is None else du[0], None)
     # quaternions (ball joints): stages move along the retraction, as in the simulator
     add = robot.state_integrate if robot.nq != robot.nv else None
     for k in range(n):
+        if law is not None:  # the law at x_k acts at t_(k+1): known before this step
+            d_next = None if du is None else du[k + 1]
+            s_k = None if sens is None else sens[k]
+            actions[k + 1] = law.apply(k, actions[k + 1], x, d_next, s_k)
         u = (actions[k], 0.5 * (actions[k] + actions[k + 1]), actions[k + 1])
         try:
             if sens is None:
                 x = rk4_step(lambda s, y, u=u: dyn.g(y, _stage(u, s, dt)), 0.0, x, dt, add)
             elif add is not None:
-                b = (du_dp[k], 0.5 * (du_dp[k] + du_dp[k + 1]), du_dp[k + 1])
+                b = (du[k], 0.5 * (du[k] + du[k + 1]), du[k + 1])
                 x, tangent = _lie_rk4_step(robot, dyn, x, sens[k], u, b, dt)
                 z = np.concatenate([x, tangent.ravel()])
                 shape = tangent.shape
                 nx_z = nx
             else:
-                b = (du_dp[k], 0.5 * (du_dp[k] + du_dp[k + 1]), du_dp[k + 1])
+                b = (du[k], 0.5 * (du[k] + du[k + 1]), du[k + 1])
                 shape = sens[k].shape
 
                 def variational(s: float, z: np.ndarray, u=u, b=b, shape=shape) -> np.ndarray:
@@ -255,10 +290,52 @@ def _rollout(
         except (AssemblyError, FloatingPointError, np.linalg.LinAlgError):
             m = k + 1
             rollout = Rollout(times[:m], states[:m], actions[:m], signs[:m], diverged=True)
-            return rollout, None if sens is None else sens[:m]
+            if sens is None:
+                return rollout, None, None
+            return rollout, sens[:m], du[:m]
         states[k + 1] = x
         signs[k + 1] = robot.singularity_sign(x[:nq])
-    return Rollout(times, states, actions, signs), sens
+    return Rollout(times, states, actions, signs), sens, du
+
+
+class _Law:
+    """The feedback of a closed-loop rollout on its grid (:class:`Feedback`):
+    u_(k+1) = clip(u_nom,(k+1) - K_x,k (x_k (-) x_g,k) - K_u,k (u_k - u_nom,k))."""
+
+    def __init__(self, robot: ParallelRobot, feedback: Feedback, n: int, dt: float, bound) -> None:
+        self.robot = robot
+        self.states, self.k_x, self.k_u = feedback.on_grid(robot, n, dt)
+        self.bound = None if bound is None else np.asarray(bound, dtype=float)
+        self.vector = robot.nq == robot.nv
+        self.offset = None  # u_k - u_nom,k, and its derivative
+        self.d_offset = None
+
+    def apply(self, k: int, u_nom: np.ndarray, x: np.ndarray, du, sens) -> np.ndarray:
+        """The action at t_(k+1) from the state x at t_k; the first call gives u_0, the
+        nominal one (the law has no earlier state).  ``du`` (nu, P), the derivative of
+        ``u_nom``, becomes that of the applied action, in place; ``sens`` = dx_k/dp."""
+        robot = self.robot
+        du_nom = None if du is None else du.copy()
+        u = np.array(u_nom, dtype=float)
+        if self.offset is not None:
+            u -= self.k_x[k] @ robot.state_difference(self.states[k], x)
+            u -= self.k_u[k] @ self.offset
+            if du is not None:
+                d_err = sens
+                if not self.vector:  # d(x (-) x_g)/dx in tangent coordinates
+                    d_err = sens.copy()
+                    q_g, q = self.states[k][: robot.nq], x[: robot.nq]
+                    jac = pin.dDifference(robot.model, q_g, q, pin.ArgumentPosition.ARG1)
+                    d_err[: robot.nv] = jac @ sens[: robot.nv]
+                du -= self.k_x[k] @ d_err + self.k_u[k] @ self.d_offset
+        if self.bound is not None:
+            clipped = np.abs(u) > self.bound
+            u = np.clip(u, -self.bound, self.bound)
+            if du is not None:
+                du[clipped] = 0.0
+        self.offset = u - u_nom
+        self.d_offset = None if du is None else du - du_nom
+        return u
 
 
 def _lie_rk4_step(

@@ -42,6 +42,7 @@ from parallel_lqr.planning.rollout import (
 from parallel_lqr.trajectory import Trajectory
 
 if TYPE_CHECKING:
+    from parallel_lqr.planning.feedback import Feedback
     from parallel_lqr.robot import ParallelRobot
 
 
@@ -113,6 +114,7 @@ def plan_shooting(
     max_iterations: int = 50,
     progress: bool = False,
     meta: dict | None = None,
+    feedback: Feedback | None = None,
 ) -> PlanResult:
     """Plan a feasible reference by single shooting on a piecewise-linear torque profile.
 
@@ -158,6 +160,13 @@ def plan_shooting(
         Show a tqdm progress bar of the rollouts.
     meta:
         Extra entries for the trajectory's metadata.
+    feedback:
+        Closed-loop shooting: roll every motion out under the knots plus this
+        stabilising law around a guess path (:mod:`~parallel_lqr.planning.feedback`),
+        with the applied actions clipped to the bound; the reference records
+        the actions applied, so it is still an exact forward-dynamics solution
+        (the open-loop rollout of its own actions).  Default: open loop, the
+        knots alone.
 
     Returns
     -------
@@ -185,6 +194,8 @@ def plan_shooting(
             raise TrajectoryError(f"{name} must be positive, got {step} s")
         check_grid(spacing, step, f"the knot spacing (duration / (n_knots - 1) = {spacing:g} s)")
     limit = actuator_bound(robot, bound)
+    if feedback is not None:
+        feedback.check(robot)
     knot_times = np.linspace(0.0, duration, n_knots)
     nu = robot.nu
     if initial is None:
@@ -243,7 +254,7 @@ def plan_shooting(
         return np.where(np.isfinite(r), r, DIVERGED)
 
     def residuals(z: np.ndarray, step: float) -> np.ndarray:
-        rollout = integrate(robot, x_start, profile_of(z), duration, step)
+        rollout = roll(z, step)
         r = np.concatenate([goal_residuals(rollout), sqrt_w * z])
         tick(step, r)
         return r
@@ -252,8 +263,16 @@ def plan_shooting(
         # Sensitivities dx_k/dz from one rollout, then the goal terms differentiated
         # along them (first-order perturbed rollouts): no rollout per parameter.
         du = du_dp(step)
-        rollout, sens = integrate_with_sensitivities(
-            robot, x_start, profile_of(z), duration, step, du
+        rollout, sens, du = integrate_with_sensitivities(
+            robot,
+            x_start,
+            profile_of(z),
+            duration,
+            step,
+            du,
+            feedback=feedback,
+            bound=None if feedback is None else limit,
+            with_actions=True,
         )
         r0 = goal_residuals(rollout)
         tick(step, np.concatenate([r0, sqrt_w * z]))
@@ -302,6 +321,13 @@ def plan_shooting(
                 f"single shooting: scipy's least_squares failed ({exc})"
             ) from None
 
+    def roll(z: np.ndarray, step: float) -> Rollout:
+        if feedback is None:
+            return integrate(robot, x_start, profile_of(z), duration, step)
+        return integrate(
+            robot, x_start, profile_of(z), duration, step, feedback=feedback, bound=limit
+        )
+
     def worst(rollout: Rollout) -> float:
         if rollout.diverged:
             return np.inf
@@ -310,16 +336,16 @@ def plan_shooting(
     try:
         if max_iterations == 0:  # only integrate the initial knots and score them
             z, message = z0, "no iterations asked for: the initial knots, integrated"
-            final = integrate(robot, x_start, profile_of(z), duration, dt)
+            final = roll(z, dt)
         else:
             sol = solve(z0, search_dt)
             z, message = np.clip(sol.x, -1.0, 1.0), str(sol.message)
-            final = integrate(robot, x_start, profile_of(z), duration, dt)
+            final = roll(z, dt)
         if max_iterations and search_dt != dt and worst(final) > 1.0:
             # the fine rollout misses the goal the coarse one met: continue at dt
             sol = solve(z, dt)
             z, message = np.clip(sol.x, -1.0, 1.0), f"{message}; refined at dt: {sol.message}"
-            final = integrate(robot, x_start, profile_of(z), duration, dt)
+            final = roll(z, dt)
         goal_r = goal_residuals(final)
     finally:
         if bar is not None:
@@ -331,7 +357,14 @@ def plan_shooting(
     wall = time.perf_counter() - started
     info = {
         "robot": robot.name,
-        "planner": "single shooting, piecewise-linear torques, RK4 + projection",
+        "planner": (
+            "single shooting, piecewise-linear torques, RK4 + projection"
+            if feedback is None
+            else "closed-loop single shooting: piecewise-linear torques plus a trajectory "
+            "LQR around the guess path (one step late), RK4 + projection; the applied "
+            "actions are recorded"
+        ),
+        "shooting": "open-loop" if feedback is None else "closed-loop",
         "duration": float(duration),
         "n_knots": int(n_knots),
         "dt": float(dt),
