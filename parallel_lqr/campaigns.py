@@ -348,8 +348,8 @@ def run_trial(trial: Trial) -> dict[str, Any]:
             )
             lqr = None
             if trial.controller == "lqr":
-                from_cache = ("lqr", trial.robot, trial.reference)
-                lqr = _cached(from_cache, lambda: _trajectory_lqr(robot, reference))
+                from_cache = ("lqr", trial.robot, trial.reference, options.rate)
+                lqr = _cached(from_cache, lambda: _trajectory_lqr(robot, reference, options.rate))
             options = replace(options, controller=trial.controller)
             report = track_run(robot, reference, options, lqr=lqr)
             outcome = {"tracked": bool(_report_value(report, "tracked"))}
@@ -371,10 +371,10 @@ def run_trial(trial: Trial) -> dict[str, Any]:
     return row
 
 
-def _trajectory_lqr(robot: ParallelRobot, reference: Trajectory) -> Any:
+def _trajectory_lqr(robot: ParallelRobot, reference: Trajectory, rate: float) -> Any:
     from parallel_lqr.trajectory_lqr import TrajectoryLQR  # the controllers layer, below this one
 
-    return TrajectoryLQR(robot, reference)
+    return TrajectoryLQR(robot, reference, rate=rate)  # as track_run builds it
 
 
 @contextlib.contextmanager

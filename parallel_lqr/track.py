@@ -20,7 +20,7 @@ import numpy as np
 from parallel_lqr.ct import ComputedTorque
 from parallel_lqr.estimation import make_estimator
 from parallel_lqr.files import check_out_dir, check_output, json_text, write_file
-from parallel_lqr.pushes import default_track_push
+from parallel_lqr.pushes import default_push, default_track_push
 from parallel_lqr.robot import ParallelRobot
 from parallel_lqr.runs import (
     RunOptions,
@@ -56,6 +56,12 @@ class TrackOptions(RunOptions):
         Push magnitudes ~ U(-max_force, max_force) [N], horizontal at the end effector;
         ``None``: :func:`default_track_push`, the paper's 10 N on the five-bar and as
         much relative to the robot's case-A push on another robot.
+    push_direction:
+        Unit direction of the pushes (3,); ``None``: the robot's push direction
+        (:func:`~parallel_lqr.pushes.default_push`: the YAML's, else the
+        horizontal direction in which the end effector moves most, +x on the
+        five-bar), as in case A.  A fixed +x would not move a mechanism whose
+        plane is y-z, such as the double pendulum.
     effort_limit:
         Off by default, as in the paper, whose computed-torque controller
         "produces unbounded torques" at the singularity; the LQR never comes
@@ -66,6 +72,8 @@ class TrackOptions(RunOptions):
         As in :class:`~parallel_lqr.runs.RunOptions`; the Kalman filter is the
         time-varying one along the reference.
     """
+
+    push_direction: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -155,8 +163,13 @@ def tracking_disturbances(
 
     ``options.max_force`` is the robot's (:func:`track_run` puts
     :func:`default_track_push` there when it is None); None here is the paper's 10 N.
+    The pushes point along ``options.push_direction`` (:func:`track_run` puts the
+    robot's push direction there when it is None); None here is +x, the paper's.
     """
     max_force = 10.0 if options.max_force is None else options.max_force
+    direction = np.array(
+        (1.0, 0.0, 0.0) if options.push_direction is None else options.push_direction
+    )
     rng = np.random.default_rng(options.seed)
     starts = [0.25 * duration, 0.5 * duration]
     if len(crossings) >= 2:
@@ -165,7 +178,8 @@ def tracking_disturbances(
     out = []
     for start in starts:
         magnitude = rng.uniform(-max_force, max_force)
-        out.append(Disturbance(float(start), options.width, (float(magnitude), 0.0, 0.0)))
+        force = tuple(float(c) for c in float(magnitude) * direction)
+        out.append(Disturbance(float(start), options.width, force))
     return out
 
 
@@ -210,6 +224,8 @@ def track_run(
     check_controller(options.controller)
     if options.max_force is None:
         options = replace(options, max_force=default_track_push(robot))
+    if options.push_direction is None:
+        options = replace(options, push_direction=default_push(robot)[2])
     if options.effort_limit:
         check_effort(
             robot,
@@ -220,7 +236,7 @@ def track_run(
     crossings = singularity_crossings(robot, reference)
     pushes = tracking_disturbances(reference.duration, crossings, options)
     if options.controller == "lqr":
-        ctrl: Any = lqr if lqr is not None else TrajectoryLQR(robot, reference)
+        ctrl: Any = lqr if lqr is not None else TrajectoryLQR(robot, reference, rate=options.rate)
     else:
         ctrl = ComputedTorque(robot, reference)
     sim = SimulationOptions(

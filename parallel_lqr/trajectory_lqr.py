@@ -23,7 +23,7 @@ from parallel_lqr.errors import ControllerError, NotStabilizableError
 from parallel_lqr.fixed_point import split_linearization, stabilizability_hint
 from parallel_lqr.idle import find_idle_motions, split_tangent
 from parallel_lqr.linalg import numerical_rank
-from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr.lqr import FAST_POLE_FRACTION, FixedPointLQR, zero_order_hold
 from parallel_lqr.stabilizability import raise_not_stabilizable, stabilizability
 from parallel_lqr.weights import Weight, check_weights, weights
 
@@ -169,6 +169,16 @@ class TrajectoryLQR:
         (default), when the rule of
         :func:`~parallel_lqr.fixed_point.split_linearization` leaves all of them
         out at the start of the reference; otherwise every mode is kept.
+    rate:
+        Rate [Hz] of the sampled controller that will run the law, or ``None``.
+        When given and the continuous design's fastest closed-loop pole along
+        the reference exceeds :data:`~parallel_lqr.lqr.FAST_POLE_FRACTION`
+        times it (Cassie's light foot puts one at about 5000 rad/s, which a 1 kHz
+        loop turns unstable), the gains are replaced by the discrete-time
+        design with the action held over each knot interval
+        (:func:`riccati_discrete`), exact for a zero-order-hold controller
+        whose period is the knot spacing, as :func:`~parallel_lqr.lqr.sampled_fixed_point_lqr`
+        does at a fixed point.  Slower designs are kept as they are, bit for bit.
 
     Notes
     -----
@@ -190,8 +200,11 @@ class TrajectoryLQR:
         k_u: Weight | None = None,
         S_final: np.ndarray | None = None,
         exclude_idle: bool = True,
+        rate: float | None = None,
     ) -> None:
         start = time.perf_counter()
+        if rate is not None and not (np.isfinite(rate) and rate > 0):
+            raise ControllerError(f"rate must be positive and finite, got {rate}")
         if reference.nx != robot.nx or reference.nu != robot.nu:
             raise ControllerError(
                 f"reference has {reference.nx} states and {reference.nu} actions, "
@@ -235,6 +248,7 @@ class TrajectoryLQR:
         b_all = u_t @ g_u
         t_lin = time.perf_counter()
         q_all = u_t @ Q @ u_all
+        final_given = S_final
         if S_final is None:
             S_final = self._default_final(reference, u_all[-1], q_all[-1], R, Q)
         S_final = np.asarray(S_final, dtype=float)
@@ -251,6 +265,17 @@ class TrajectoryLQR:
             )
         r_inv = np.linalg.inv(R)
         k_all = r_inv @ np.swapaxes(b_all, 1, 2) @ s_all
+        self.discrete = False
+        if rate is not None:
+            fastest = float(np.abs(np.linalg.eigvals(a_all - b_all @ k_all)).max())
+            if fastest > FAST_POLE_FRACTION * rate:
+                if final_given is None:  # the discrete fixed point at the end, if held
+                    step = float(times[-1] - times[-2])
+                    S_final = self._default_final(
+                        reference, u_all[-1], q_all[-1], R, Q, rate=1.0 / step
+                    )
+                s_all, k_all = riccati_discrete(times, a_all, b_all, q_all, R, S_final)
+                self.discrete = True
         g_all = k_all @ u_t
         timings = {
             "basis": t_basis - start,
@@ -303,13 +328,15 @@ class TrajectoryLQR:
         self._step = self._times[1] - self._times[0]
         self._last = n_knots - 2
 
-    def _default_final(self, reference, basis, q_final, r, q_full) -> np.ndarray:
+    def _default_final(self, reference, basis, q_final, r, q_full, rate=None) -> np.ndarray:
         x_f, u_f = reference.states[-1], reference.actions[-1]
         robot = self.robot
         at_rest = np.linalg.norm(x_f[robot.nq :]) < 1e-9
         if at_rest and np.linalg.norm(dynamics_of(robot).g(x_f, u_f)) < 1e-7:
             try:
-                fixed = FixedPointLQR(robot, x_f, u_f, q_full, r, exclude_idle=self.exclude_idle)
+                fixed = FixedPointLQR(
+                    robot, x_f, u_f, q_full, r, rate=rate, exclude_idle=self.exclude_idle
+                )
             except NotStabilizableError:
                 return q_final
             # express the fixed-point solution in this reference's final basis
@@ -397,3 +424,43 @@ def riccati_backward(
         k = int(np.flatnonzero(~finite)[-1])  # the first one met going backwards
         raise ControllerError(f"the Riccati solution is not finite at t = {times[k]:.4g} s")
     return s_all
+
+
+def riccati_discrete(
+    times: np.ndarray,
+    a_all: np.ndarray,
+    b_all: np.ndarray,
+    q_all: np.ndarray,
+    r: np.ndarray,
+    s_final: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The discrete-time Riccati recursion along the knots, with the action held over each
+    knot interval: S (N, d, d) and gains K (N, nu, d).
+
+    Over interval k (length h_k) the coefficients are frozen at its midpoint and
+    discretised exactly (:func:`~parallel_lqr.lqr.zero_order_hold`: Phi_k, Gamma_k);
+    stage costs h_k Q~ and h_k R, so S matches the continuous solution as h -> 0;
+    K_k = (h_k R + Gamma^T S_(k+1) Gamma)^-1 Gamma^T S_(k+1) Phi and
+    S_k = h_k Q~ + Phi^T S_(k+1) (Phi - Gamma K_k), from S_final at the end.  The
+    last knot keeps the gain of the last interval.
+    """
+    n_knots, d = a_all.shape[0], a_all.shape[1]
+    nu = b_all.shape[2]
+    s_all = np.empty((n_knots, d, d))
+    k_all = np.zeros((n_knots, nu, d))
+    s_all[-1] = s = 0.5 * (s_final + s_final.T)
+    steps = np.diff(times)
+    for k in range(n_knots - 2, -1, -1):
+        a = 0.5 * (a_all[k] + a_all[k + 1])
+        b = 0.5 * (b_all[k] + b_all[k + 1])
+        h = float(steps[k])
+        phi, gamma = zero_order_hold(a, b, h)
+        gs = gamma.T @ s
+        k_all[k] = np.linalg.solve(h * r + gs @ gamma, gs @ phi)
+        s = h * 0.5 * (q_all[k] + q_all[k + 1]) + phi.T @ s @ (phi - gamma @ k_all[k])
+        s_all[k] = s = 0.5 * (s + s.T)
+    if n_knots > 1:
+        k_all[-1] = k_all[-2]
+    if not np.isfinite(s_all).all():
+        raise ControllerError("the discrete Riccati solution is not finite")
+    return s_all, k_all
