@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from parallel_lqr import ControllerError
-from parallel_lqr.lqr import FixedPointLQR
+from parallel_lqr import ControllerError, load_robot
+from parallel_lqr.lqr import FixedPointLQR, zero_order_hold
 from parallel_lqr.plant import PinocchioPlant
 from parallel_lqr.preload import holding_equilibrium
 from parallel_lqr.simulation import SimulationOptions, simulate
 from parallel_lqr.trajectory import Trajectory
-from parallel_lqr.trajectory_lqr import TrajectoryLQR, continuous_basis
+from parallel_lqr.trajectory_lqr import TrajectoryLQR, continuous_basis, riccati_discrete
+from parallel_lqr.weights import weights
 
 
 def test_trajectory_gain_converges_to_the_fixed_point_gain(five_bar):
@@ -23,6 +24,62 @@ def test_trajectory_gain_converges_to_the_fixed_point_gain(five_bar):
     np.testing.assert_allclose(traj.G[0], fixed.G, rtol=1e-4, atol=1e-4 * np.abs(fixed.G).max())
     assert np.abs(traj.G[-1]).max() < 1e-12
     assert traj.min_eig_S >= -1e-9
+
+
+def test_discrete_trajectory_gain_converges_to_the_discrete_fixed_point_gain(five_bar):
+    """riccati_discrete along a constant reference from S(tf) = 0 approaches the DARE gain
+    of the zero-order-hold design at the knot spacing, far from tf."""
+    eq = holding_equilibrium(five_bar, "home")
+    ref = Trajectory.constant(eq.x, eq.u, 3.0, 1e-3)
+    fixed = FixedPointLQR(five_bar, eq, rate=1000.0).result
+    lqr = TrajectoryLQR(five_bar, ref, S_final=np.zeros((4, 4)))
+    basis = lqr.result.U[0]
+    q_full, r = weights(five_bar)
+    q_all = np.swapaxes(lqr.result.U, 1, 2) @ q_full @ lqr.result.U
+    s_all, k_all = riccati_discrete(
+        ref.times, lqr.result.A, lqr.result.B, q_all, r, np.zeros((4, 4))
+    )
+    g0 = k_all[0] @ basis.T
+    np.testing.assert_allclose(g0, fixed.G, rtol=1e-6, atol=1e-6 * np.abs(fixed.G).max())
+    assert np.abs(k_all[-1]).max() < 1e-12  # from S(tf) = 0: no gain at the end
+    assert min(np.linalg.eigvalsh(s).min() for s in s_all) >= -1e-9
+
+
+def test_a_fast_continuous_design_is_replaced_by_the_discrete_one_at_the_rate():
+    """Cassie's light foot puts a continuous closed-loop pole near 5000 rad/s: at 1 kHz the
+    design switches to the discrete one, whose sampled closed loop is stable; the five-bar's
+    slow design is kept as it is, bit for bit."""
+    cassie = load_robot("cassie_leg")
+    eq = holding_equilibrium(cassie, "standing")
+    ref = Trajectory.constant(eq.x, eq.u, 0.5, 1e-3)
+    continuous = TrajectoryLQR(cassie, ref)
+    sampled = TrajectoryLQR(cassie, ref, rate=1000.0)
+    assert not continuous.discrete and sampled.discrete
+    res = continuous.result
+    k = res.K[0]
+    assert np.abs(np.linalg.eigvals(res.A[0] - res.B[0] @ k)).max() > 1000.0
+    phi, gamma = zero_order_hold(res.A[0], res.B[0], 1e-3)
+    radius = {
+        name: np.abs(np.linalg.eigvals(phi - gamma @ law.result.K[0])).max()
+        for name, law in (("continuous", continuous), ("discrete", sampled))
+    }
+    assert radius["continuous"] > 1.0 > radius["discrete"]
+
+
+def test_a_slow_design_keeps_its_continuous_gains_at_the_rate(five_bar):
+    eq = holding_equilibrium(five_bar, "home")
+    ref = Trajectory.constant(eq.x, eq.u, 0.5, 1e-3)
+    plain, sampled = TrajectoryLQR(five_bar, ref), TrajectoryLQR(five_bar, ref, rate=1000.0)
+    assert not sampled.discrete
+    np.testing.assert_array_equal(plain.result.G, sampled.result.G)
+
+
+@pytest.mark.parametrize("rate", [0.0, -1.0, float("inf")])
+def test_a_rate_that_is_not_positive_and_finite_is_refused(five_bar, rate):
+    eq = holding_equilibrium(five_bar, "home")
+    ref = Trajectory.constant(eq.x, eq.u, 0.1, 1e-2)
+    with pytest.raises(ControllerError, match="rate must be positive and finite"):
+        TrajectoryLQR(five_bar, ref, rate=rate)
 
 
 def swing(five_bar, duration=1.0, dt=2e-3):
