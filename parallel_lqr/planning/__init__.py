@@ -22,6 +22,10 @@ Modules, in the order they build on each other:
 * :mod:`~parallel_lqr.planning.crossings`: :func:`singularity_crossings`.
 * :mod:`~parallel_lqr.planning.goals`: the goal terms :class:`FrameGoal`,
   :class:`ModeVisit`, :class:`ModeStay`, :class:`JointRange`.
+* :mod:`~parallel_lqr.planning.feedback`: :class:`Feedback`, the discrete
+  LQR around a guess path under which closed-loop shooting rolls motions out
+  (the applied actions are recorded, so the reference still solves the
+  dynamics); :func:`lqr_feedback`, :func:`guess_reference`.
 * :mod:`~parallel_lqr.planning.shooting`: :func:`plan_shooting`,
   :class:`PlanResult`, :class:`ShootingProblem`.
 * :mod:`~parallel_lqr.planning.tasks`: :func:`throw_task`, the five-bar
@@ -32,6 +36,12 @@ Modules, in the order they build on each other:
 """
 
 from parallel_lqr.planning.crossings import singularity_crossings
+from parallel_lqr.planning.feedback import (
+    SHOOTING_MODES,
+    Feedback,
+    guess_reference,
+    lqr_feedback,
+)
 from parallel_lqr.planning.goals import (
     FrameGoal,
     Goal,
@@ -72,11 +82,13 @@ from parallel_lqr.planning.tasks import (
 
 __all__ = [
     "GRID_TOL",
+    "SHOOTING_MODES",
     "THROW_BEND",
     "THROW_BEND_MARGIN",
     "THROW_DURATION",
     "THROW_SPREAD",
     "ConfigurationGoal",
+    "Feedback",
     "FrameGoal",
     "Goal",
     "GoalTerm",
@@ -91,9 +103,11 @@ __all__ = [
     "actuator_bound",
     "end_effector_configuration",
     "frame_motion",
+    "guess_reference",
     "integrate",
     "integrate_with_sensitivities",
     "lowest_configuration",
+    "lqr_feedback",
     "plan_failure",
     "plan_shooting",
     "plan_summary",

@@ -198,7 +198,7 @@ def point_to_point_task(
     singular: np.ndarray | None = None,
     seed: int = 0,
     max_iterations: int = 30,
-    shooting: str = "open-loop",
+    shooting: str = "closed-loop",
 ) -> ShootingProblem:
     """A motion from rest at ``start`` to rest at ``target`` (or at ``end_effector``).
 
@@ -232,11 +232,14 @@ def point_to_point_task(
     max_iterations:
         Cap on the optimiser's iterations per stage.
     shooting:
-        ``"open-loop"``: roll out under the torque knots alone;
-        ``"closed-loop"``: under the knots plus the trajectory LQR along the
-        guess path (:func:`~parallel_lqr.planning.feedback.lqr_feedback`),
-        which keeps light or unstable subsystems near the guess while the
-        knots are tuned (the reference records the applied actions).
+        ``"closed-loop"`` (default): roll out under the knots plus a discrete
+        LQR around the guess path (:mod:`~parallel_lqr.planning.feedback`),
+        which keeps light or unstable parts near the guess while the knots are
+        tuned (the reference records the applied actions, so it still solves
+        the dynamics); ``"open-loop"``: under the torque knots alone.  Open
+        loop misses Cassie's crouch (its light foot crank swings out of its
+        limits) and the acrobot's balance-to-balance motion; closed loop plans
+        both, and every shipped robot's reference.
 
     Raises
     ------
@@ -461,9 +464,13 @@ def _guess_segments(
     on_path = _path_crossings(robot, q0, q1)
     if len(on_path) == n_cross:
         return [[q0, q1]]
-    qs = singular
+    qs, named = singular, None
     if qs is None and on_path:
         qs = on_path[0]
+    if qs is None:
+        named = _named_swing(robot, q0)
+        if named is not None:
+            qs, named = named
     middle = robot.integrate(q0, 0.5 * robot.difference(q0, q1))
     if qs is None:
         try:
@@ -494,6 +501,8 @@ def _guess_segments(
     beyond = _turning_point(robot, qs, unit, depth, reach, -np.sign(robot.singularity_sign(q0)))
     before = _turning_point(robot, qs, -unit, depth, reach, np.sign(robot.singularity_sign(q0)))
     beyond = qs if beyond is None else beyond
+    if named is not None:  # the user's own pose across the locus: turn back at rest there
+        beyond = named
     before = q0 if before is None else before
     segments, here = [], q0
     for k in range(n_cross):
@@ -502,6 +511,36 @@ def _guess_segments(
         segments.append([here, qs, there])
         here = there
     return segments
+
+
+def _named_swing(robot: ParallelRobot, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """A swing across the locus to a pose of the YAML: (where it crosses, the pose).
+
+    The nearest named pose on the other side of the locus whose straight path
+    from ``q0`` crosses it exactly once, and that crossing; None when there is
+    none.  A pose the user wrote across the locus is a turning point the
+    mechanism can rest at, reached along a path that stays in the working mode;
+    on the 3-RRR, ``home -> home`` twice through the nearest singular
+    configuration of ``home`` missed its first swing at the 20 N m bound, and
+    through the crossing on the way to its pose ``twisted`` it plans in 1.6 s
+    with 4.4 N m.
+    """
+    side = np.sign(robot.singularity_sign(q0))
+    best = None
+    for name in robot.pose_names:
+        try:
+            q = robot.pose(name)
+        except AssemblyError:
+            continue
+        if np.sign(robot.singularity_sign(q)) != -side:
+            continue
+        distance = float(np.linalg.norm(robot.difference(q0, q)))
+        if best is not None and distance >= best[0]:
+            continue
+        crossing = _path_crossings(robot, q0, q)
+        if len(crossing) == 1:
+            best = (distance, crossing[0], q)
+    return None if best is None else (best[1], best[2])
 
 
 def _turning_point(
