@@ -1,7 +1,9 @@
 """Regenerate the planned references shipped beside the robots: robots/<name>/plan.npz.
 
 Each is the output of one ``parallel-lqr plan`` command (listed in :data:`PLANS`),
-single shooting on the forward dynamics from rest to rest, so ``parallel-lqr track
+closed-loop shooting on the forward dynamics from rest to rest (the default ``--shooting``:
+the torque knots plus a discrete LQR around the guess path, with the applied torques
+recorded, so each reference is an exact forward-dynamics solution), so ``parallel-lqr track
 <name>`` has a reference by default.  Where the mechanism has a forward singularity within
 its joint limits (rrr_3, two_rpr) the plan crosses it once; the comments on the others say
 why they cannot.  The five-bar's reference is its throw
@@ -39,6 +41,27 @@ PLANS: dict[str, list[str]] = {
     # finds have a motor beyond pi/2 or an elbow_v at pi/2 (the universal joint's gimbal
     # lock), outside the limits. So this plan crosses nothing either.
     "delta": ["--from", "home", "--end-effector", "0.05", "0.03", "-0.45", "--duration", "1"],
+    # Cassie's leg crouches: hip pitch 0.5, knee -0.9, toe -1.4 rad (the foot 0.24 m up).
+    # No forward singularity within its joint limits: both loops are near-parallelograms
+    # (shin-tarsus = -knee, tarsus-crank = toe, to 4e-5 rad), and the singular poses
+    # 'parallel-lqr singularities cassie_leg' finds all leave a limit: the plantar rod and
+    # the foot crank line up at a toe angle of -0.018 rad, outside [-2.4435, -0.6109], and
+    # the others have a hip roll at +-pi/2. On a 23 x 23 grid of knee and toe over their
+    # ranges (the loops hang below the hip pitch), motors locked and loops closed from
+    # standing, the 462 configurations within every joint limit (the knee's low end bends
+    # the shin-tarsus past its own) have a singularity measure in [0.0229, 0.0389], one
+    # sign throughout (0.033 standing), and 560 random assembled configurations within
+    # every limit give [0.0267, 0.0388]. Open-loop shooting misses
+    # this motion (in 2 s: 21 spurious crossings, then the rollout diverges): the light
+    # foot crank runs away under the knots' symmetry-breaking perturbation alone, 1e-3 of
+    # the bound, a standard deviation of 0.045 N m on a toe that needs 0.033 N m (without
+    # it, open loop meets the goal); the law of closed-loop shooting absorbs it.
+    "cassie_leg": ["--from", "standing", "--to", "crouch", "--duration", "3"],
+    # The acrobot (only the elbow driven), rest to rest between two balance points through
+    # its unstable dynamics: upright, and 'bent' (elbow 1 rad, shoulder -0.433 rad, the
+    # centre of mass over the pivot). No loop, so no forward singularity. Open-loop shooting
+    # misses it (in 2 s, worst goal residual 494); the bound is the YAML's 1 N m.
+    "double_pendulum": ["--from", "upright", "--to", "bent", "--duration", "3"],
 }
 """The ``parallel-lqr plan`` arguments of each shipped reference (after the robot's name)."""
 

@@ -105,6 +105,57 @@ def test_a_plan_from_pose_to_pose_is_tracked_by_the_lqr_under_pushes(name, tmp_p
     assert lqr["final_error"] < 1e-2
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("name", "start", "goal"),
+    [("cassie_leg", "standing", "crouch"), ("double_pendulum", "upright", "bent")],
+)
+def test_a_closed_loop_plan_of_a_light_or_underactuated_robot_is_tracked_under_pushes(
+    name, start, goal, tmp_path
+):
+    """Cassie's crouch (a light foot crank) and the acrobot between two balance points (only
+    the elbow driven), planned as robots/make_plans.py does (closed-loop shooting, the
+    default), then tracked by the LQR under the default pushes, which move them."""
+    shutil.copytree(ROOT / "robots" / name, tmp_path / name)
+    yaml_path = tmp_path / name / f"{name}.yaml"
+    plan = cli_json(
+        "plan", str(yaml_path), "--from", start, "--to", goal, "--duration", "3",
+        "--out", "plan.npz", cwd=tmp_path,
+    )  # fmt: skip
+    assert plan["success"] and plan["singularity_crossings"] == []
+    assert max(plan["max_action_by_unit"].values()) <= min(plan["bound"])
+    summary = cli_json(
+        "track", str(yaml_path), "--trajectory", "plan.npz", "--controller", "lqr",
+        "--out", "track", cwd=tmp_path,
+    )  # fmt: skip
+    lqr = summary["lqr"]
+    assert lqr["disturbances"] and lqr["tracked"] and lqr["diverged_at"] is None
+    assert lqr["max_error"] > 10 * lqr["final_error"]  # the pushes did move it
+
+
+def test_open_loop_shooting_is_still_offered_and_recorded(tmp_path):
+    plan = cli_json(
+        "plan", "four_bar", "--to", "upright", "--shooting", "open-loop", "--iterations", "6",
+        "--out", "plan.npz", cwd=tmp_path,
+    )  # fmt: skip
+    assert plan["success"] and "open-loop shooting" in plan["description"]
+    proc = cli("plan", "four_bar", "--to", "upright", "--shooting", "sideways",
+               "--out", "x.npz", cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 2 and "invalid choice: 'sideways'" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_crossings_of_a_robot_without_loops_are_refused_in_one_line(tmp_path):
+    proc = cli("plan", "double_pendulum", "--from", "upright", "--to", "bent", "--cross", "1",
+               "--out", "x.npz", cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "parallel-lqr: error: 1 crossing(s) are not possible: double_pendulum has no loop "
+        "closure with passive joints, so no forward singularity"
+    ]
+    assert not (tmp_path / "x.npz").exists()
+
+
 @pytest.mark.parametrize("name", ["rrr_3", "delta", "two_rpr"])
 def test_singularities_json_finds_assembled_forward_singular_poses(name, tmp_path):
     out = cli_json("singularities", name, cwd=tmp_path)

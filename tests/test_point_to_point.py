@@ -162,7 +162,9 @@ def test_delta_plan_to_an_end_effector_point_is_tracked_by_the_lqr_under_pushes(
     assert report.tracked
 
 
-@pytest.mark.parametrize("name", ["four_bar", "rrr_3", "delta", "two_rpr"])
+@pytest.mark.parametrize(
+    "name", ["four_bar", "rrr_3", "delta", "two_rpr", "cassie_leg", "double_pendulum"]
+)
 def test_every_shipped_robot_has_a_planned_reference_track_finds_by_default(name, tmp_path):
     from parallel_lqr.cli.plans import default_reference
 
@@ -189,7 +191,14 @@ def test_two_rpr_plan_with_prismatic_actuators_is_tracked_and_its_singular_line_
 
 
 # --------------------------------------------------------------- crossing the locus (#17)
-CROSSINGS = {"rrr_3": 1, "two_rpr": 1, "four_bar": 0, "delta": 0}
+CROSSINGS = {
+    "rrr_3": 1,
+    "two_rpr": 1,
+    "four_bar": 0,
+    "delta": 0,
+    "cassie_leg": 0,
+    "double_pendulum": 0,
+}
 """Forward-singularity crossings of each shipped plan: one where the mechanism has a forward
 singularity within its joint limits, none where it has not (robots/make_plans.py says why)."""
 
@@ -212,10 +221,48 @@ def test_each_shipped_plan_crosses_the_locus_where_the_mechanism_allows(shipped_
     # rest to rest, on the manifold F(x) = 0 at every sample, within the URDF limits
     for x in (reference.states[0], reference.states[-1]):
         assert np.abs(robot.split(x)[1]).max() < 0.05
-    assert max(np.abs(robot.state_constraint(x)).max() for x in reference.states) < 1e-8
+    assert max(np.abs(robot.state_constraint(x)).max(initial=0.0) for x in reference.states) < 1e-8
     for name, (lo, hi) in robot.position_limits().items():
         idx = robot.model.joints[robot.model.getJointId(name)].idx_q
         assert lo <= reference.states[:, idx].min() and reference.states[:, idx].max() <= hi
+
+
+def test_each_shipped_plan_is_an_exact_forward_dynamics_solution(shipped_plan):
+    """The stored states are the rollout of the stored actions (linear between samples)
+    by the package's integrator, bit for bit, and an independent adaptive integrator
+    (DOP853) from the start of 50 ms windows stays within 1e-6 of them."""
+    from scipy.integrate import solve_ivp
+
+    from parallel_lqr.dynamics import dynamics_of
+
+    robot, reference = shipped_plan
+    dt = float(reference.times[1] - reference.times[0])
+    again = planning.integrate(
+        robot,
+        reference.states[0],
+        planning.TorqueProfile(reference.times, reference.actions),
+        reference.duration,
+        dt,
+    )
+    np.testing.assert_array_equal(again.states, reference.states)
+    g = dynamics_of(robot).g
+    nq = robot.nq
+    for t0 in (0.0, 0.5 * reference.duration, reference.duration - 0.05):
+        k0 = int(round(t0 / dt))
+        x = reference.states[k0].copy()
+        worst = 0.0
+        for k in range(k0, k0 + 50):
+            sol = solve_ivp(
+                lambda t, y: g(y, reference.at(t)[1]),
+                (reference.times[k], reference.times[k + 1]),
+                x,
+                method="DOP853",
+                rtol=1e-12,
+                atol=1e-13,
+            )
+            x = sol.y[:, -1]
+            worst = max(worst, float(np.abs(x[:nq] - reference.states[k + 1, :nq]).max()))
+        assert worst < 1e-6, (robot.name, t0, worst)
 
 
 def test_each_shipped_plan_is_tracked_by_the_lqr_under_the_default_pushes(shipped_plan):
@@ -405,3 +452,70 @@ def test_stages_whose_knots_do_not_add_up_are_refused():
     broken = replace(problem, stages=problem.stages[:1])
     with pytest.raises(TrajectoryError, match="do not add up"):
         broken.solve(robot)
+
+
+def test_two_crossings_from_home_back_to_home_swing_to_the_pose_across_the_locus():
+    """rrr_3 home -> home twice: the swing goes through the crossing on the way to its pose
+    ``twisted`` (across the locus) and turns back at rest there, not through the nearest
+    singular configuration of home, where the first swing missed at the 20 N m bound."""
+    from parallel_lqr.planning.point_to_point import _guess_segments, _path_crossings
+
+    robot = load_robot("rrr_3")
+    home, twisted = robot.pose("home"), robot.pose("twisted")
+    segments = _guess_segments(robot, home, home, 2, None, 0)
+    (crossing,) = _path_crossings(robot, home, twisted)
+    assert len(segments) == 2
+    np.testing.assert_allclose(segments[0][1], crossing)
+    np.testing.assert_allclose(segments[0][2], twisted)
+    np.testing.assert_allclose(segments[1][2], home)
+    assert robot.singularity_measure(segments[0][1]) < 1e-8
+
+
+@pytest.mark.slow
+def test_two_crossings_from_home_back_to_home_are_planned_on_the_rrr_3():
+    robot = load_robot("rrr_3")
+    home = robot.pose("home")
+    problem = planning.point_to_point_task(robot, home, home, duration=1.6, crossings=2)
+    plan = problem.solve(robot)
+    assert plan.success, planning.plan_failure(plan, problem, robot.actuator_units)
+    assert len(plan.crossings) == 2
+    assert plan.peak_action <= problem.bound.max()
+
+
+def test_cassie_leg_has_no_forward_singularity_within_its_joint_limits():
+    """The claim of robots/make_plans.py: over knee and toe within their limits (the loops
+    hang below the hip pitch), continued from standing with the motors locked, the measure
+    keeps one sign and stays above 0.02 wherever every joint is within its limits; every
+    singular pose the search finds leaves a limit."""
+    robot = load_robot("cassie_leg")
+    names = robot.configuration_names
+    knee, toe = names.index("left-knee-op"), names.index("left-foot-op")
+    limits = robot.position_limits()
+    act = [names.index(n) for n in robot.actuated_names]
+    q = robot.pose("standing")
+    measures, signs = [], set()
+    for k in np.linspace(*limits["left-knee-op"], 9):
+        row = q
+        for f in np.linspace(*limits["left-foot-op"], 9):
+            motors = row[act].copy()
+            motors[act.index(knee)], motors[act.index(toe)] = k, f
+            row = _locked_motor_assembly(robot, row, motors)
+            assert np.abs(robot.residual(row)).max() < 1e-10
+            if all(  # the knee's low end bends the shin-tarsus past its own limit
+                lo - 1e-9 <= row[robot.model.joints[robot.model.getJointId(n)].idx_q] <= hi + 1e-9
+                for n, (lo, hi) in limits.items()
+            ):
+                measures.append(robot.singularity_measure(row))
+                signs.add(np.sign(robot.singularity_sign(row)))
+        q = _locked_motor_assembly(robot, q, np.where(np.arange(5) == act.index(knee), k, q[act]))
+    assert len(measures) >= 60 and min(measures) > 0.02 and signs == {1.0}
+    from parallel_lqr.singularities import find_singular_poses
+
+    search = find_singular_poses(robot, samples=16, seed=0, max_poses=8)
+    assert search.poses
+    for pose in search.poses:
+        qp = pose.configuration
+        assert any(
+            not lo - 1e-6 <= qp[robot.model.joints[robot.model.getJointId(n)].idx_q] <= hi + 1e-6
+            for n, (lo, hi) in limits.items()
+        ), pose.name

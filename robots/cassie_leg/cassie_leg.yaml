@@ -33,5 +33,11 @@ poses:
   standing: {left-roll-op: 0.0, left-yaw-op: 0.0, left-pitch-op: 0.0, left-knee-op: 0.0,
              left-shin-tarsus-joint: 0.0, left-achilles-spring-joint: 0.0,
              left-foot-op: -1.1, left-tarsus-crank-joint: -1.099966, left-crank-rod-joint: 1.099958}
+  # A crouch for the shipped plan (robots/make_plans.py): hip pitch 0.5, knee -0.9 and toe
+  # -1.4 rad, the foot 0.24 m higher and 0.11 m forward; the passive joints (guesses here)
+  # are projected onto the closures at load time, all within their URDF limits.
+  crouch: {left-roll-op: 0.0, left-yaw-op: 0.0, left-pitch-op: 0.5, left-knee-op: -0.9,
+           left-shin-tarsus-joint: 0.9, left-achilles-spring-joint: 0.9,
+           left-foot-op: -1.4, left-tarsus-crank-joint: -1.4, left-crank-rod-joint: 1.4}
 # The paper's weights, with which this robot was tested (not the scale-aware defaults)
 weights: {k_q: 300.0, k_v: 10.0, k_u: 2.0}
