@@ -199,6 +199,43 @@ def test_bad_weights(tmp_path):
         load_description(write(tmp_path, variant(weights={"k_u": 0})))
 
 
+def test_effort_limits_from_the_yaml_replace_the_urdf_ones(tmp_path):
+    robot = load_robot(write(tmp_path, variant(effort_limits={"q5": 7.5})))
+    urdf = load_robot(FIVE_BAR).effort_limits()
+    assert robot.description.effort_limits == {"q5": 7.5}
+    limits = robot.effort_limits()
+    assert limits[robot.actuated_names.index("q5")] == 7.5
+    assert limits[robot.actuated_names.index("q1")] == urdf[robot.actuated_names.index("q1")]
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        (
+            {"q2": 3.0},
+            r"effort_limits\.q2': not an actuated joint; the actuated joints are: q1, q5",
+        ),
+        ({"q1": 0.0}, r"effort_limits\.q1': expected a positive effort limit \[N m or N\], got 0"),
+        ({"q1": -2}, r"effort_limits\.q1': expected a positive effort limit"),
+        ({"q1": "strong"}, r"effort_limits\.q1': expected a number, got 'strong'"),
+        ({"q1": float("inf")}, r"effort_limits\.q1': expected a finite number"),
+        ([5.0], r"effort_limits': expected a mapping of actuated joint name to effort limit"),
+    ],
+)
+def test_bad_effort_limits_name_the_key_and_what_was_expected(tmp_path, value, message):
+    with pytest.raises(RobotDescriptionError, match=message):
+        load_description(write(tmp_path, variant(effort_limits=value)))
+
+
+def test_a_zero_urdf_effort_limit_points_to_the_yaml_key(tmp_path):
+    path = write(tmp_path, variant())
+    text = (tmp_path / "five_bar.urdf").read_text()
+    (tmp_path / "five_bar.urdf").write_text(text.replace('effort="', 'effort="0" x="', 1))
+    robot = load_robot(path)
+    with pytest.raises(RobotDescriptionError, match="or an effort_limits entry in the YAML"):
+        robot.effort_limits()
+
+
 def test_gepetto_dialect_errors_name_its_keys(tmp_path):
     data = {
         "closed_loop": [["end_effector"]],
