@@ -182,7 +182,7 @@ class Feedback:
         )
 
     def window(self, start: float, stop: float) -> Feedback:
-        """The part over [start, stop] [s] (whole knots inside it), in time from ``start``."""
+        """The part from ``start`` to ``stop`` [s] (the knots inside), in time from ``start``."""
         inside = np.flatnonzero((self.times >= start - 1e-9) & (self.times <= stop + 1e-9))
         if inside.size < 2:
             raise TrajectoryError(
