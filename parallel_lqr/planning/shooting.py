@@ -57,7 +57,8 @@ class PlanResult:
         ``meta`` records the planner settings, the goal residuals and the
         crossings.
     profile:
-        The optimised torque profile.
+        The optimised torque profile (the nominal knots; with a feedback the
+        reference's actions are those applied, knots plus the law).
     crossings:
         Times of the forward-singularity crossings [s]
         (:func:`singularity_crossings`).
@@ -360,9 +361,9 @@ def plan_shooting(
         "planner": (
             "single shooting, piecewise-linear torques, RK4 + projection"
             if feedback is None
-            else "closed-loop single shooting: piecewise-linear torques plus a trajectory "
-            "LQR around the guess path (one step late), RK4 + projection; the applied "
-            "actions are recorded"
+            else "closed-loop single shooting: piecewise-linear torques plus a discrete "
+            "LQR around the guess path (each torque set from the state one step earlier), "
+            "RK4 + projection; the applied torques are recorded"
         ),
         "shooting": "open-loop" if feedback is None else "closed-loop",
         "duration": float(duration),
