@@ -274,7 +274,9 @@ class TrajectoryLQR:
                     S_final = self._default_final(
                         reference, u_all[-1], q_all[-1], R, Q, rate=1.0 / step
                     )
+                started = time.perf_counter()
                 s_all, k_all = riccati_discrete(times, a_all, b_all, q_all, R, S_final)
+                t_riccati += time.perf_counter() - started  # the discrete sweep counts too
                 self.discrete = True
         g_all = k_all @ u_t
         timings = {
