@@ -26,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -265,37 +266,28 @@ def _compile(source_dir: Path, tools: Toolchain, path: Path) -> None:
     """Compile every ``*.cpp`` (in parallel), link, and move the library into place."""
     units = [p for p in sources(source_dir) if p.suffix == ".cpp"]
     print(
-        f"parallel_lqr: compiling the native core ({len(units)} C++ files, about a minute, "
-        f"once per Pinocchio version) into {path.parent}",
+        f"parallel_lqr: compiling the native core ({len(units)} C++ files, a few minutes on "
+        f"two cores, once per Pinocchio version) into {path.parent}",
         file=sys.stderr,
         flush=True,
     )
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=path.parent))
     try:
         objects = [work / f"{unit.stem}.o" for unit in units]
-        jobs = max(1, os.cpu_count() or 1)
-        pending = list(zip(units, objects, strict=True))
-        while pending:
-            batch, pending = pending[:jobs], pending[jobs:]
-            procs = [
-                (
-                    [*tools.compiler, *tools.compile_flags, "-c", str(unit), "-o", str(obj)],
-                    subprocess.Popen(
-                        [*tools.compiler, *tools.compile_flags, "-c", str(unit), "-o", str(obj)],
-                        stdout=subprocess.PIPE,
-                        stderr=subprocess.STDOUT,
-                        text=True,
-                    ),
-                )
-                for unit, obj in batch
-            ]
-            for cmd, proc in procs:
-                output, _ = proc.communicate()
-                if proc.returncode != 0:
-                    for _, other in procs:
-                        other.kill()
-                        other.wait()
-                    _fail(cmd, output)
+
+        def compile_unit(unit: Path, obj: Path) -> tuple[list[str], subprocess.CompletedProcess]:
+            cmd = [*tools.compiler, *tools.compile_flags, "-c", str(unit), "-o", str(obj)]
+            done = subprocess.run(
+                cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, check=False
+            )
+            return cmd, done
+
+        # one compiler per core: the next file starts as soon as one is done
+        with ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
+            results = list(pool.map(compile_unit, units, objects))
+        for cmd, done in results:
+            if done.returncode != 0:
+                _fail(cmd, done.stdout)
         tmp = work / path.name
         cmd = [*tools.compiler, *(str(o) for o in objects), "-o", str(tmp), *tools.link_flags]
         proc = subprocess.run(
