@@ -195,7 +195,7 @@ def _format_simulation(sec: Mapping[str, Any]) -> list[str]:
             f"{floor['max_abs_difference_to_g']:.2g})"
         )
     lines.append(
-        f"  real-time factor bound with 4 g per step and nothing else: "
+        f"  real-time factor with 4 calls of g from Python per step and nothing else: "
         f"{sec['rtf_bound_g_only']:.3g}x; estimate with g = pin.constraintDynamics: "
         + (
             "-"
@@ -205,10 +205,15 @@ def _format_simulation(sec: Mapping[str, Any]) -> list[str]:
         + (
             ""
             if sec.get("rtf_limit") is None
-            else f"; limit with 4 constraintDynamics + the law per step: {sec['rtf_limit']:.3g}x"
+            else f"; limit with {_LIMIT_STEP[bool(sec.get('native_core', {}).get('used'))]} "
+            f"+ the law per step: {sec['rtf_limit']:.3g}x"
         )
     )
     return lines
+
+
+_LIMIT_STEP = {True: "the native plant step", False: "4 constraintDynamics"}
+"""What the real-time factor's limit counts per step, by where the step ran."""
 
 
 def _format_kinematics(sec: Mapping[str, Any]) -> list[str]:

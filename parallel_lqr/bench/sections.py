@@ -340,14 +340,20 @@ def bench_simulation(robot: ParallelRobot, settings: Settings) -> dict[str, Any]
         # what the real-time factor would be with only the 4 evaluations of g per step,
         # and with g replaced by one pin.constraintDynamics call (the rest unchanged)
         "rtf_bound_g_only": 1.0 / (RATE * 4 * g_time),
+        # (not with the native core, whose step calls no g from Python)
         "rtf_estimate_pinocchio_g": (
             1.0 / (RATE * (per_step - 4 * (g_time - floor_time)))
-            if floor_time is not None
+            if floor_time is not None and not native
             else None
         ),
-        # the limit: 4 constraintDynamics calls and one law evaluation per step, nothing else
+        # the limit: the plant step and one law evaluation per step, nothing else; the
+        # native step is 4 constraintDynamics in C++ (cheaper than 4 calls from Python)
         "rtf_limit": (
-            1.0 / (RATE * (4 * floor_time + law_time)) if floor_time is not None else None
+            1.0 / (RATE * (per_part["rk4_step (4 g)"] + law_time))
+            if native
+            else 1.0 / (RATE * (4 * floor_time + law_time))
+            if floor_time is not None
+            else None
         ),
         "targets": [],
     }
