@@ -180,6 +180,16 @@ class TrajectoryLQR:
         whose period is the knot spacing, as :func:`~parallel_lqr.lqr.sampled_fixed_point_lqr`
         does at a fixed point.  Slower designs are kept as they are, bit for bit.
 
+    Attributes
+    ----------
+    rate:
+        The ``rate`` given [Hz], or ``None``.
+    discrete:
+        Whether the gains are the discrete-time design.
+    fastest_pole:
+        Modulus [rad/s] of the continuous design's fastest closed-loop pole over
+        the knots, on which the choice was made; ``None`` without a rate.
+
     Notes
     -----
     The differential Riccati equation (14) is integrated backwards exactly
@@ -265,9 +275,10 @@ class TrajectoryLQR:
             )
         r_inv = np.linalg.inv(R)
         k_all = r_inv @ np.swapaxes(b_all, 1, 2) @ s_all
-        self.discrete = False
+        self.rate, self.discrete, self.fastest_pole = rate, False, None
         if rate is not None:
             fastest = float(np.abs(np.linalg.eigvals(a_all - b_all @ k_all)).max())
+            self.fastest_pole = fastest  # what the choice was made on, for the C export's header
             if fastest > FAST_POLE_FRACTION * rate:
                 if final_given is None:  # the discrete fixed point at the end, if held
                     step = float(times[-1] - times[-2])

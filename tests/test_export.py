@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from parallel_lqr import ExportError, load_robot
+from parallel_lqr import ControllerError, ExportError, load_robot
 from parallel_lqr.export import (
     AFTER_END,
     BEFORE_START,
@@ -43,6 +43,8 @@ from parallel_lqr.trajectory_lqr import TrajectoryLQR
 
 ROOT = Path(__file__).resolve().parents[1]
 THROW = ROOT / "robots" / "five_bar" / "throw.npz"
+CASSIE = ROOT / "robots" / "cassie_leg" / "cassie_leg.yaml"
+CASSIE_PLAN = ROOT / "robots" / "cassie_leg" / "plan.npz"
 SHIPPED = sorted((ROOT / "robots").glob("*/*.yaml"))
 SHIPPED = [p for p in SHIPPED if p.stem == p.parent.name] + [
     ROOT / "robots" / "five_bar" / "gepetto" / "robot.yaml"
@@ -317,6 +319,86 @@ def test_export_refuses_other_controllers(five_bar):
 
     with pytest.raises(ExportError, match="expected a FixedPointLQR or a TrajectoryLQR"):
         exported_law(ComputedTorque(five_bar, holding_equilibrium(five_bar, "home").x))
+
+
+# ------------------------------------------------- a trajectory law for a rate
+def _header_text(path: Path) -> str:
+    """The header with its comment lines joined, so that a phrase can be found across them."""
+    return " ".join(path.read_text().replace("\n *", " ").split())
+
+
+@pytest.fixture(scope="module")
+def cassie_sampled(tmp_path_factory):
+    """Cassie's shipped plan exported for a 1 kHz controller, with the Python law of that rate."""
+    robot = load_robot(CASSIE)
+    plan = Trajectory.load(CASSIE_PLAN)
+    folder = tmp_path_factory.mktemp("cassie_sampled")
+    export, summary = export_robot(robot, folder, trajectory=plan, rate=1000.0)
+    law = TrajectoryLQR(robot, plan, rate=1000.0)
+    return robot, plan, law, export, summary, load_compiled(folder)
+
+
+def test_trajectory_export_for_a_rate_keeps_the_discrete_gains_of_the_python_law(cassie_sampled):
+    robot, plan, law, export, summary, _ = cassie_sampled
+    assert law.discrete and summary["gains"] == "discrete" and summary["rate"] == 1000.0
+    assert summary["fastest_pole"] == law.fastest_pole > 0.1 * 1000.0
+    np.testing.assert_array_equal(export.law.gains, law.result.G)
+    assert export.law.discrete and export.law.rate == 1000.0
+    header = _header_text(export.header)
+    assert "Discrete-time design for a controller at 1000 Hz" in header
+    assert "zero-order hold, knots every 1 ms" in header
+    assert "#define PLQR_RATE_HZ 1000.0" in header and "#define PLQR_DISCRETE 1" in header
+
+
+def test_trajectory_law_for_a_rate_in_c_equals_python_bit_for_bit_along_cassies_plan(
+    cassie_sampled,
+):
+    robot, plan, law, _, _, c_law = cassie_sampled
+    rng = np.random.default_rng(5)
+    mids = 0.5 * (plan.times[1:] + plan.times[:-1])
+    ts = np.concatenate([plan.times[::7], mids[::11], rng.uniform(-0.01, 3.01, 2000)])
+    for t in ts:
+        x = plan.at(t)[0] + 0.01 * rng.standard_normal(robot.nx)
+        assert_same_action(c_law(x, t), law(x, t), _trajectory_scale(law, x, t), exact=True)
+
+
+def test_cassies_exported_law_for_1_khz_tracks_where_the_continuous_export_diverges(
+    cassie_sampled, tmp_path
+):
+    robot, plan, law, _, _, c_law = cassie_sampled
+    rng = np.random.default_rng(6)
+    x0 = robot.state_integrate(plan.states[0], 1e-3 * rng.standard_normal(robot.ndx))
+    options = SimulationOptions(rate=1000.0, raise_on_divergence=False)
+    runs = [simulate(robot, ctrl, x0, 0.3, options) for ctrl in (law, c_law)]
+    assert runs[0].diverged_at is None
+    np.testing.assert_array_equal(runs[0].states, runs[1].states)  # the same law, bit for bit
+    ref = np.array([plan.at(t)[0] for t in runs[1].times])
+    errors = np.abs(runs[1].states[:, : robot.nq] - ref[:, : robot.nq]).max(axis=1)
+    assert errors[-1] < errors[0] and errors.max() < 1e-2  # [rad]
+    # what the export wrote before it took the rate: the continuous gains, lost in ms
+    export_robot(robot, tmp_path, trajectory=plan)
+    continuous = simulate(robot, load_compiled(tmp_path), x0, 0.3, options)
+    assert continuous.diverged_at is not None and continuous.diverged_at < 0.05
+
+
+def test_the_throw_exported_for_1_khz_keeps_its_continuous_gains_bit_for_bit(
+    five_bar, throw, tracking, tmp_path
+):
+    export, summary = export_robot(five_bar, tmp_path, trajectory=throw, rate=1000.0)
+    assert summary["gains"] == "continuous" and not export.law.discrete
+    np.testing.assert_array_equal(export.law.gains, tracking.result.G)
+    header = _header_text(export.header)
+    assert "Continuous-time design, kept for a controller at 1000 Hz" in header
+    assert "#define PLQR_DISCRETE 0" in header
+
+
+@pytest.mark.parametrize("rate", [0.0, -1.0, float("inf"), float("nan")])
+def test_trajectory_export_refuses_a_rate_that_is_not_positive_and_finite(
+    five_bar, throw, rate, tmp_path
+):
+    with pytest.raises(ControllerError, match="rate must be a positive number of Hz"):
+        export_robot(five_bar, tmp_path, trajectory=throw, rate=rate)
+    assert not any(tmp_path.iterdir())  # nothing written
 
 
 # ------------------------------------------------------------- every robot
@@ -704,8 +786,21 @@ def test_export_command_writes_the_trajectory_law(tmp_path):
     five = str(ROOT / "robots" / "five_bar" / "five_bar.yaml")
     proc = _cli("export", five, "--c", str(tmp_path), "--trajectory", str(THROW), "--json")
     assert proc.returncode == 0, proc.stderr
-    assert json.loads(proc.stdout)["knots"] == 3401
-    assert "#define PLQR_N_KNOTS 3401" in (tmp_path / "plqr_law.h").read_text()
+    summary = json.loads(proc.stdout)
+    assert summary["knots"] == 3401
+    # without --rate, for track's 1000 Hz: the throw's design is slow enough to stay continuous
+    assert summary["rate"] == 1000.0 and summary["gains"] == "continuous"
+    header = (tmp_path / "plqr_law.h").read_text()
+    assert "#define PLQR_N_KNOTS 3401" in header and "#define PLQR_RATE_HZ 1000.0" in header
+
+
+def test_export_command_writes_cassies_trajectory_law_with_the_discrete_gains(tmp_path):
+    proc = _cli("export", str(CASSIE), "--c", str(tmp_path), "--trajectory", str(CASSIE_PLAN))
+    assert proc.returncode == 0, proc.stderr
+    assert "(discrete gains for 1000 Hz)" in proc.stdout
+    header = _header_text(tmp_path / "plqr_law.h")
+    assert "Discrete-time design for a controller at 1000 Hz" in header
+    assert "#define PLQR_DISCRETE 1" in header
 
 
 @pytest.mark.parametrize(
@@ -713,8 +808,20 @@ def test_export_command_writes_the_trajectory_law(tmp_path):
     [
         ((), "nothing to write; give --c DIR"),
         (
-            ("--c", "{tmp}", "--trajectory", str(THROW), "--rate", "1000"),
-            "the trajectory law has a continuous-time design only",
+            ("--c", "{tmp}", "--trajectory", str(THROW), "--rate", "0"),
+            r"argument --rate: expected a number in \[1, 1e\+06\] Hz",
+        ),
+        (
+            ("--c", "{tmp}", "--trajectory", str(THROW), "--rate", "nan"),
+            "argument --rate: expected a finite number",
+        ),
+        (
+            ("--c", "{tmp}", "--trajectory", str(THROW), "--rate", "-5"),
+            r"argument --rate: expected a number in \[1, 1e\+06\] Hz",
+        ),
+        (
+            ("--c", "{tmp}", "--trajectory", str(THROW), "--rate", "inf"),
+            "argument --rate: expected a finite number",
         ),
         (
             ("--c", "{tmp}", "--rate", "0"),
@@ -732,5 +839,5 @@ def test_export_command_bad_input_is_one_line_and_exit_2(args, message, tmp_path
     proc = _cli("export", five, *(a.format(tmp=tmp_path) for a in args))
     assert proc.returncode == 2
     assert re.search(message, proc.stderr), proc.stderr
-    assert "Traceback" not in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert (tmp_path / "file").read_text() == "keep"

@@ -286,7 +286,12 @@ def make_parser() -> argparse.ArgumentParser:
     law.add_argument("--pose", help="fixed-point law at this pose (default: upright, else first)")
     law.add_argument("--trajectory", metavar="FILE", help="trajectory law along this reference")
     p.add_argument(
-        "--rate", type=types.rate, help="discrete-time design at this rate [Hz] (--pose)"
+        "--rate",
+        type=types.rate,
+        metavar="HZ",
+        help="controller rate [Hz]: with --pose the discrete-time design at this rate "
+        "(default: continuous); with --trajectory the gains the trajectory LQR uses at this "
+        "rate, discrete where the continuous ones would be too fast (default 1000, as track)",
     )
     _weight_options(p)
     _sensor_arguments(p)  # with --c: also the estimator, plqr_estimator.h and .c

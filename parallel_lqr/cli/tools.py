@@ -14,6 +14,9 @@ from parallel_lqr.files import (
     json_text,
 )
 
+TRAJECTORY_RATE = 1000.0
+"""Controller rate [Hz] a trajectory law is exported for without --rate (track's default)."""
+
 
 def cmd_robots(args: argparse.Namespace) -> int:
     from parallel_lqr.report import robots_report
@@ -55,12 +58,17 @@ def cmd_export(args: argparse.Namespace) -> int:
             print(f"wrote {path} (MuJoCo loads it: python -m mujoco.viewer --mjcf {path})")
         return 0
     reference = load_reference(robot, args.trajectory) if args.trajectory else None
+    rate = args.rate
+    if reference is not None and rate is None:
+        # a trajectory law runs sampled: export the gains track runs at its default rate, not
+        # continuous ones that a fast pole (Cassie's foot) turns unstable at 1 kHz
+        rate = TRAJECTORY_RATE
     _, summary = export_robot(
         robot,
         args.c,
         pose=args.pose,
         trajectory=reference,
-        rate=args.rate,
+        rate=rate,
         k_q=args.k_q,
         k_v=args.k_v,
         k_u=args.k_u,
@@ -74,8 +82,12 @@ def cmd_export(args: argparse.Namespace) -> int:
     if args.json:
         print(json_text(summary))
     else:
+        design = f"{summary['gains']} gains" + (
+            "" if summary["rate"] is None else f" for {summary['rate']:g} Hz"
+        )
         print(
-            f"{summary['law']} law of {robot.name}: wrote {summary['header']}, {summary['source']}"
+            f"{summary['law']} law of {robot.name} ({design}): wrote {summary['header']}, "
+            f"{summary['source']}"
         )
         if "estimator" in summary:
             est = summary["estimator"]

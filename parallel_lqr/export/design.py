@@ -67,9 +67,12 @@ def export_robot(
     trajectory:
         Track this reference with the trajectory law instead.
     rate:
-        Controller rate [Hz] of a discrete-time fixed-point design; ``None`` for
-        the continuous-time design.  The trajectory law has a continuous-time
-        design only.
+        Controller rate [Hz] the law will run at; ``None`` for the
+        continuous-time design.  At a pose: the discrete-time design at this
+        rate.  Along a trajectory: the gains of ``TrajectoryLQR(..., rate=rate)``,
+        the continuous ones when its fastest closed-loop pole allows the rate,
+        else the discrete-time design over the knot intervals (the export records
+        which, in the header and the summary's ``gains``).
     k_q, k_v, k_u:
         Weights (a number for every joint, or joint name -> weight), as for the
         other commands; default the robot's.
@@ -97,18 +100,18 @@ def export_robot(
     if trajectory is not None:
         if pose is not None:
             raise ControllerError("give a pose or a trajectory, not both")
-        if rate is not None:
-            raise ControllerError(
-                "rate: the trajectory law has a continuous-time design only; "
-                "--rate applies to the fixed-point law (--pose)"
-            )
-        controller: Any = TrajectoryLQR(robot, trajectory, k_q=k_q, k_v=k_v, k_u=k_u)
+        controller: Any = TrajectoryLQR(robot, trajectory, k_q=k_q, k_v=k_v, k_u=k_u, rate=rate)
         source = reference_name or trajectory.meta.get("task") or "a reference"
         info.append(
             f"Reference: {source}, {trajectory.times.size} knots over "
             f"[{trajectory.times[0]:g}, {trajectory.times[-1]:g}] s."
         )
-        summary.update(law="trajectory", knots=int(trajectory.times.size))
+        summary.update(
+            law="trajectory",
+            knots=int(trajectory.times.size),
+            gains="discrete" if controller.discrete else "continuous",
+            fastest_pole=controller.fastest_pole,
+        )
     else:
         name = pose or ("upright" if "upright" in robot.pose_names else robot.default_pose_name())
         eq = holding_equilibrium(robot, name)
@@ -125,6 +128,7 @@ def export_robot(
             pose=name,
             u0=eq.u.tolist(),
             preload=np.atleast_1d(eq.preload).tolist(),
+            gains="continuous" if rate is None else "discrete",
         )
     if estimator not in ESTIMATORS:
         raise ExportError(f"estimator must be one of {', '.join(ESTIMATORS)}, got {estimator!r}")

@@ -84,7 +84,19 @@ class ExportedLaw:
         Whether the knots are uniform, as the Python law sees them (it then
         locates t by one division instead of a search).
     rate:
-        Controller rate [Hz] of a discrete-time design, or ``None`` (continuous).
+        Controller rate [Hz] the law was designed for, or ``None`` (a
+        continuous-time design for no particular rate).  A fixed-point law with a
+        rate is the discrete-time design at that rate; a trajectory law keeps its
+        continuous gains at a rate its fastest closed-loop pole allows (see
+        ``discrete``).
+    discrete:
+        Whether the gains are a discrete-time (zero-order hold) design: at
+        ``rate`` for a fixed point, over each knot interval along a trajectory.
+    fastest_pole:
+        Trajectory law designed for a rate: modulus [rad/s] of the continuous
+        design's fastest closed-loop pole, on which
+        :class:`~parallel_lqr.trajectory_lqr.TrajectoryLQR` chose between the
+        continuous and the discrete gains.  ``None`` otherwise.
     info:
         Free text lines for the header: pose, preload, weights, trajectory file.
     """
@@ -106,6 +118,8 @@ class ExportedLaw:
     gains: np.ndarray | None = None
     uniform: bool = False
     rate: float | None = None
+    discrete: bool = False
+    fastest_pole: float | None = None
     info: tuple[str, ...] = field(default_factory=tuple)
 
     @property
@@ -200,6 +214,7 @@ def exported_law(
             u0=np.array(res.u0, dtype=float),
             gain=np.array(res.G, dtype=float),
             rate=None if res.dt is None else 1.0 / res.dt,
+            discrete=res.dt is not None,
             **common,
         )
     if isinstance(controller, TrajectoryLQR):
@@ -213,6 +228,10 @@ def exported_law(
             actions=np.array(ref.actions, dtype=float),
             gains=np.array(controller.result.G, dtype=float),
             uniform=bool(ref._uniform if uniform is None else uniform),  # type: ignore[attr-defined]
+            # the gains above are the ones the law uses at its rate, continuous or discrete
+            rate=controller.rate,
+            discrete=controller.discrete,
+            fastest_pole=controller.fastest_pole,
             **common,
         )
     raise ExportError(
