@@ -117,6 +117,21 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The :class:`~parallel_lqr.runs.RunOptions` fields that stabilize and track both
+    take from their options (the effort limit's option differs: on or off by default)."""
+    return {
+        "seed": args.seed,
+        "max_force": args.disturbance_max,
+        "rate": args.rate,
+        "plant": args.plant,
+        "mujoco": mujoco_options(args),
+        "joint_limits": "stop" if args.stop_at_joint_limits else "report",
+        "sensors": args.sensors,
+        "estimator": args.estimator,
+    }
+
+
 def cmd_stabilize(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -133,21 +148,14 @@ def cmd_stabilize(args: argparse.Namespace) -> int:
     options = HoldOptions(
         pose=args.pose,
         duration=args.duration,
-        seed=args.seed,
-        max_force=args.disturbance_max,
         push_frame=args.push_frame,
         push_direction=None if args.push_direction is None else tuple(args.push_direction),
-        rate=args.rate,
         effort_limit=not args.no_effort_limit,
         mass_scale=args.mass_scale,
         length_scale=args.length_scale,
         noise=args.noise,
         delay=args.delay,
-        plant=args.plant,
-        mujoco=mujoco_options(args),
-        joint_limits="stop" if args.stop_at_joint_limits else "report",
-        sensors=args.sensors,
-        estimator=args.estimator,
+        **run_options(args),
     )
     if args.trials:
         return _campaign(args, "hold", options, controllers, out, None, "stabilize.json")
@@ -193,17 +201,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         check_out_dir(Path(args.out))
         if args.html:
             check_output(args.html, "animation (--html)")
-    options = TrackOptions(
-        seed=args.seed,
-        max_force=args.disturbance_max,
-        rate=args.rate,
-        effort_limit=args.effort_limit,
-        plant=args.plant,
-        mujoco=mujoco_options(args),
-        joint_limits="stop" if args.stop_at_joint_limits else "report",
-        sensors=args.sensors,
-        estimator=args.estimator,
-    )
+    options = TrackOptions(effort_limit=args.effort_limit, **run_options(args))
     controllers = ["lqr", "ct"] if args.controller == "both" else [args.controller]
     if args.trials:
         path = args.trajectory or str(default_reference(robot))
