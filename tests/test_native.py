@@ -328,3 +328,18 @@ def test_parallel_lqr_native_0_takes_the_python_path_without_warning(tmp_path):
     run = run_python(PROBE, env=env)
     assert run.returncode == 0, run.stderr
     assert run.stdout.splitlines() == ["python True"]
+
+
+def test_a_misspelt_parallel_lqr_native_ends_the_command_in_one_line(tmp_path):
+    env = {**os.environ, "PARALLEL_LQR_NATIVE": "banana", "PARALLEL_LQR_CACHE": str(tmp_path)}
+    run = subprocess.run(
+        [sys.executable, "-m", "parallel_lqr", "check", "five_bar"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 2
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in run.stderr
+    assert "PARALLEL_LQR_NATIVE is 'banana'" in lines[0] and "set it to 0" in lines[0]

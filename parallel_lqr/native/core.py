@@ -44,13 +44,26 @@ _loaded: dict[tuple[Path, str], NativeLibrary | NativeCoreError] = {}
 
 
 def native_mode() -> str:
-    """``"off"``, ``"required"`` or ``"auto"``, from :data:`NATIVE_ENV`."""
-    value = os.environ.get(NATIVE_ENV, "").strip().lower()
+    """``"off"``, ``"required"`` or ``"auto"``, from :data:`NATIVE_ENV`.
+
+    Raises
+    ------
+    NativeCoreError
+        When the variable holds anything else (a typo must not pass for "auto").
+    """
+    raw = os.environ.get(NATIVE_ENV, "")
+    value = raw.strip().lower()
     if value in ("0", "off", "false", "no"):
         return "off"
     if value in ("1", "on", "true", "yes"):
         return "required"
-    return "auto"
+    if value in ("", "auto"):
+        return "auto"
+    raise NativeCoreError(
+        f"{NATIVE_ENV} is {raw[:40]!r}",
+        "set it to 0 (the Python path), 1 (the core, an error if it cannot be built), "
+        "auto or nothing (the core if it builds)",
+    )
 
 
 def library(source_dir: Path = SOURCE_DIR) -> NativeLibrary:
